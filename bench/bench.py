@@ -24,7 +24,7 @@ import fastrail
 from fastrail.kernels.layout import NREC
 from fastrail.kernels.search import optimise_section
 from fastrail.kernels.section import NO_COAST, simulate
-from fastrail.packing import max_steps_for, pack_section, pack_vehicle
+from fastrail.kernels.pack import max_steps_for, pack_section, pack_vehicle
 
 
 @numba.njit(cache=False)
@@ -129,7 +129,7 @@ def table_i_cold(n_jobs, fresh_cache):
 
 def python_twin_ratio(vehicle, track, indices):
     """The same subsection optimisations through the kernel and the plain-Python twin."""
-    from fastrail.reference import optimise_section_reference
+    from fastrail.testing.twin import optimise_section_reference
 
     s = fastrail.SearchSettings()
     fast = fastrail.time_optimal(vehicle, track)

@@ -8,8 +8,8 @@ import statistics
 import time
 
 import fastrail
-from fastrail.optimal_reference import DEFAULT_GRID, solve_section, hull_cost, minimum_running_time_s
-from fastrail.optimise import _fastest_rows
+from fastrail.studies.optimal_reference import DEFAULT_GRID, solve_section, hull_cost, minimum_running_time_s
+from fastrail.solve.api import _fastest_rows
 
 
 def timed(vehicle, section, target, grid, repeats):

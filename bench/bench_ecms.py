@@ -8,7 +8,7 @@ import argparse
 
 import fastrail
 from bench import median_time, ns_per_step
-from fastrail.energy_management import COMBINATIONS
+from fastrail.solve.energy_management import COMBINATIONS
 
 
 def main():

@@ -5,7 +5,7 @@ import dataclasses
 import numpy as np
 
 import fastrail
-from fastrail.electric import BatteryElectricVehicle, DieselElectricVehicle, ElectricVehicle
+from fastrail.vehicles.electric import BatteryElectricVehicle, DieselElectricVehicle, ElectricVehicle
 
 
 def electric_vehicle(**changes):

@@ -2,10 +2,11 @@
 
 import numpy as np
 
-from fastrail.codes import ACCEL, BRAKE, CRUISE
-from fastrail.packing import pack_vehicle
-from fastrail.electric import is_electric
-from fastrail.vehicle import RPM, SimpleVehicle
+from fastrail.kernels.codes import ACCEL, BRAKE, CRUISE
+from fastrail.kernels.pack import pack_vehicle
+from fastrail.vehicles.electric import is_electric
+from fastrail.vehicles.components import RPM
+from fastrail.vehicles.conventional import SimpleVehicle
 
 STOP_TOL_M = 0.5
 ENERGY_TOL = 0.005

@@ -7,8 +7,8 @@ import pytest
 
 import fastrail
 from conftest import line, simple_vehicle
-from fastrail.allocation import FuelTimeModel, allocate_time
-from fastrail.codes import CRUISE
+from fastrail.solve.allocation import FuelTimeModel, allocate_time
+from fastrail.kernels.codes import CRUISE
 from fastrail.track import KMH
 from invariants import check_section
 

@@ -12,7 +12,6 @@ import re
 import pytest
 
 import fastrail
-import fastrail.hybrid
 import fastrail.plot
 
 HEADER = re.compile(r"^(\w[\w ]*)\n-{3,}\s*$", re.M)
@@ -64,7 +63,7 @@ def public_objects():
             if inspect.isclass(obj) or inspect.isfunction(obj):
                 seen[f"{module.__name__}.{name}"] = obj
     for name in ("HybridVehicle", "MotorGenerator", "Battery"):
-        obj = getattr(fastrail.hybrid, name)
+        obj = getattr(fastrail, name)
         if all(o is not obj for o in seen.values()):
             seen[f"fastrail.hybrid.{name}"] = obj
     out = dict(seen)

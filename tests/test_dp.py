@@ -8,9 +8,9 @@ import pytest
 
 import fastrail
 from conftest import line, simple_vehicle
-from fastrail.codes import BRAKE, CRUISE
-from fastrail.optimal_reference import DPGrid, build_problem, solve_compiled
-from fastrail.reference_dp import build_problem_reference, solve_reference
+from fastrail.kernels.codes import BRAKE, CRUISE
+from fastrail.studies.optimal_reference import DPGrid, build_problem, solve_compiled
+from fastrail.testing.twin_dp import build_problem_reference, solve_reference
 from fastrail.track import KMH
 
 
@@ -56,8 +56,8 @@ def test_level_track_matches_optimal_control_theory():
     ref = fastrail.optimal_reference(veh, trk, 0, target, grid=DPGrid(100.0, 0.005), refine=False)
     # the optimal sequence: accelerate - hold - coast - brake
     runs = [int(r) for i, r in enumerate(ref.regime) if i == 0 or r != ref.regime[i - 1]]
-    assert runs[0] == fastrail.codes.ACCEL and runs[-1] == BRAKE
-    assert fastrail.codes.CRUISE in runs and fastrail.codes.COAST in runs
+    assert runs[0] == fastrail.kernels.codes.ACCEL and runs[-1] == BRAKE
+    assert fastrail.kernels.codes.CRUISE in runs and fastrail.kernels.codes.COAST in runs
     hold = ref.regime == CRUISE
     v_hold = float(np.median(ref.speed_m_s[:-1][hold]))
     assert v_hold < 0.99 * veh.speed_max_m_s  # an interior hold speed, where the theory applies

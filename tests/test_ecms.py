@@ -5,13 +5,13 @@ import pytest
 
 import fastrail
 from fastrail import FastrailError
-from fastrail import reference as ref
-from fastrail.codes import OK
-from fastrail.energy_management import compare_strategies, format_comparison, soc_range
+from fastrail.testing import twin as ref
+from fastrail.kernels.codes import OK
+from fastrail.solve.energy_management import compare_strategies, format_comparison, soc_range
 from fastrail.kernels import layout as L
 from fastrail.kernels import powertrain
 from fastrail.kernels.section import NO_COAST, run
-from fastrail.packing import max_steps_for, pack_section, pack_vehicle
+from fastrail.kernels.pack import max_steps_for, pack_section, pack_vehicle
 from invariants import check_section
 from test_hybrid import check_hybrid_section
 from test_reference import HYBRID, LOSSLESS_C1, MAINTALBAHN, assert_twin_matches, with_battery, with_mg

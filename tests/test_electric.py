@@ -12,13 +12,13 @@ import pytest
 import fastrail
 from conftest import line
 from electric_cases import battery, battery_electric, diesel_electric, electric_vehicle
-from fastrail import reference as ref
-from fastrail.codes import BRAKE, OK
-from fastrail.electric import genset_max_power_w
+from fastrail.testing import twin as ref
+from fastrail.kernels.codes import BRAKE, OK
+from fastrail.vehicles.electric import genset_max_power_w
 from fastrail.errors import FastrailError, InfeasibleError
 from fastrail.kernels import layout as L
 from fastrail.kernels import section as kernel_section
-from fastrail.packing import genset_tables, max_steps_for, pack_section, pack_vehicle
+from fastrail.kernels.pack import genset_tables, max_steps_for, pack_section, pack_vehicle
 from fastrail.results import BATTERY_FIELDS, ELECTRIC_FIELDS, TRAJECTORY_FIELDS
 from fastrail.track import KMH
 from invariants import check_section
@@ -332,7 +332,7 @@ def _coast_to_brake_speed(res, veh, length):
     """Speed U where coasting meets the braking curve, solved inside the step it happens in."""
     tr = res.trajectory
     k = int(np.argmax(tr.regime == BRAKE)) - 1
-    assert tr.regime[k] == fastrail.codes.COAST
+    assert tr.regime[k] == fastrail.kernels.codes.COAST
     me = veh.rot_factor * veh.mass_kg
     s, v = tr.s_m[k], tr.v_m_s[k]
     a = -tr.resistance_force_n[k] / me
@@ -366,7 +366,7 @@ def test_optimal_coast_to_brake_speed_with_regeneration(rho):
                             settings=fastrail.SearchSettings(p_tol=1e-6)).sections[0]
     v_hold = res.p_va * veh.speed_max_m_s
     assert v_hold < 0.999 * veh.speed_max_m_s  # interior optimum
-    assert np.sum(res.trajectory.regime == fastrail.codes.CRUISE) >= 20  # a real hold phase
+    assert np.sum(res.trajectory.regime == fastrail.kernels.codes.CRUISE) >= 20  # a real hold phase
     A, B, C = veh.davis_a_n, veh.davis_b_n_s_m, veh.davis_c_n_s2_m2
 
     def resist(v):

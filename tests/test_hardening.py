@@ -13,7 +13,7 @@ import pytest
 import fastrail
 from conftest import line
 from fastrail.track import KMH
-from fastrail.vehicle import RPM
+from fastrail.vehicles.components import RPM
 from invariants import check_section
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -65,7 +65,7 @@ def test_gearbox_torque_limit_active_all_the_way(vt642):
     e = weak.engine
     p_e = tr.engine_torque_nm * tr.engine_speed_rad_s
     t_in = ((1 - e.aux_cooling_share) * p_e - e.aux_const_w) / tr.engine_speed_rad_s
-    accel = (tr.regime == fastrail.codes.ACCEL) & (tr.v_m_s > 8.0)
+    accel = (tr.regime == fastrail.kernels.codes.ACCEL) & (tr.v_m_s > 8.0)
     assert accel.sum() > 20
     np.testing.assert_allclose(t_in[accel], 500.0, rtol=1e-4)  # the limit binds throughout
 

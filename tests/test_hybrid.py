@@ -1,16 +1,18 @@
 """The parallel hybrid: SOC balance, limits, electrical energy balance, recuperation, bad input."""
 
 import dataclasses
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 import fastrail
 from fastrail import FastrailError, InfeasibleError
-from fastrail.hybrid import Battery, HybridVehicle, MotorGenerator
+from fastrail.vehicles.components import Battery, MotorGenerator
+from fastrail.vehicles.hybrid import HybridVehicle
 from fastrail.kernels.section import run
-from fastrail.packing import max_steps_for, pack_section, pack_vehicle
-from fastrail.vehicle import RPM
+from fastrail.kernels.pack import max_steps_for, pack_section, pack_vehicle
+from fastrail.vehicles.components import RPM
 from invariants import check_section
 
 SOC_TOL = 1e-4
@@ -188,7 +190,7 @@ def test_a_battery_too_small_to_balance_is_named(hybrid, graded_line):
 
 def test_hybrid_toml_round_trip(tmp_path, hybrid):
     path = tmp_path / "h.toml"
-    src = (fastrail.vehicle._DATA / "vt642-hybrid.toml").read_text().replace('diesel = "vt642"', 'diesel = "vt642"')
+    src = (Path(fastrail.__file__).parent / "data" / "vt642-hybrid.toml").read_text().replace('diesel = "vt642"', 'diesel = "vt642"')
     path.write_text(src.replace("capacity_wh = 6000.0", "capacity_wh = 9000.0"))
     mine = fastrail.load_vehicle(path)
     assert isinstance(mine, HybridVehicle) and mine.battery.capacity_wh == 9000.0

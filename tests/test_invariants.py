@@ -17,7 +17,7 @@ def test_time_optimal_journey_invariants(vt642, maintalbahn, time_optimal_journe
         check_section(vt642, sec, res)
         assert res.p_va == 1.0
         # time-optimal: no coasting at all
-        assert not np.any(res.trajectory.regime == fastrail.codes.COAST)
+        assert not np.any(res.trajectory.regime == fastrail.kernels.codes.COAST)
 
 
 def test_optimised_journey_invariants(vt642, maintalbahn, time_optimal_journey, optimised_journey):
@@ -51,7 +51,7 @@ def test_downhill_cruise_brakes_to_hold_the_limit(vt642):
     res = fastrail.time_optimal(vt642, trk).sections[0]
     check_section(vt642, trk.sections[0], res)
     tr = res.trajectory
-    holding = (tr.regime == fastrail.codes.CRUISE) & (tr.s_m > 1500) & (tr.s_m < 5000)
+    holding = (tr.regime == fastrail.kernels.codes.CRUISE) & (tr.s_m > 1500) & (tr.s_m < 5000)
     assert holding.any()
     assert np.all(tr.braking_force_n[holding] > 0.0)
 

@@ -12,7 +12,7 @@ import fastrail
 from fastrail import FastrailError
 from fastrail import plot as fp
 from fastrail.cli import main
-from fastrail.codes import REGIME_NAMES
+from fastrail.kernels.codes import REGIME_NAMES
 from fastrail.track import KMH
 
 matplotlib.use("Agg")

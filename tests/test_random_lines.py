@@ -5,9 +5,9 @@ import pytest
 
 import fastrail
 from conftest import simple_vehicle
-from fastrail.codes import OK
+from fastrail.kernels.codes import OK
 from fastrail.kernels.section import run
-from fastrail.packing import max_steps_for, pack_section, pack_vehicle
+from fastrail.kernels.pack import max_steps_for, pack_section, pack_vehicle
 from invariants import check_section
 
 

@@ -20,8 +20,8 @@ import pytest
 
 import fastrail
 from conftest import simple_vehicle
-from fastrail import reference as ref
-from fastrail.codes import (
+from fastrail.testing import twin as ref
+from fastrail.kernels.codes import (
     ACCEL,
     BRAKE,
     COAST,
@@ -45,7 +45,7 @@ from fastrail.kernels.search import (
     optimise_section,
     solve_cruise_end,
 )
-from fastrail.packing import max_steps_for, pack_section, pack_vehicle
+from fastrail.kernels.pack import max_steps_for, pack_section, pack_vehicle
 from fastrail.results import HYBRID_FIELDS, TRAJECTORY_FIELDS
 from fastrail.track import KMH
 

@@ -5,10 +5,10 @@ import pytest
 from scipy.optimize import minimize_scalar
 
 import fastrail
-from fastrail.codes import SEARCH_OK
+from fastrail.kernels.codes import SEARCH_OK
 from fastrail.kernels.search import feasible_p_range, fuel_at, optimise_section, solve_cruise_end
 from fastrail.kernels.section import NO_COAST, run
-from fastrail.packing import max_steps_for, pack_section, pack_vehicle
+from fastrail.kernels.pack import max_steps_for, pack_section, pack_vehicle
 
 S = fastrail.SearchSettings()
 

@@ -13,7 +13,7 @@ import pytest
 import fastrail
 from fastrail import FastrailError
 from fastrail.cli import main
-from fastrail.sweep import read_sweep
+from fastrail.studies.sweep import read_sweep
 
 LINE = fastrail.Track(stations_m=[0.0, 2500.0, 6000.0], speed_limits=[(0.0, 6000.0, 25.0)], dwell_s=20.0)
 GRID = {"reserve": [0.05, 0.1, 0.2], "vehicle.mass_kg": [80000.0, 88000.0], "vehicle.aux_const_w": [12000.0, 20450.0]}
@@ -146,7 +146,7 @@ def test_cli_sweep_with_example_spec(tmp_path, capsys):
     assert main(["sweep", str(spec), "--store", str(store), "--resume", "--quiet"]) == 0
     assert "0 cases run, 2 already" in capsys.readouterr().out
     example = os.path.join(os.path.dirname(__file__), "..", "examples", "sweep_reserve_mass.toml")
-    from fastrail.sweep import expand_cases, load_spec
+    from fastrail.studies.sweep import expand_cases, load_spec
 
     assert len(expand_cases(load_spec(example)["grid"])) == 200
 

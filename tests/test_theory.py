@@ -8,7 +8,7 @@ from scipy.optimize import brentq
 
 import fastrail
 from conftest import line, simple_vehicle
-from fastrail.codes import BRAKE, COAST
+from fastrail.kernels.codes import BRAKE, COAST
 
 
 def closed_form_min_time(veh, length):
@@ -73,7 +73,7 @@ def test_optimal_coast_to_brake_speed(length, reserve):
                             settings=fastrail.SearchSettings(p_tol=1e-6)).sections[0]
     v_hold = res.p_va * veh.speed_max_m_s
     assert v_hold < 0.999 * veh.speed_max_m_s  # interior optimum
-    assert np.sum(res.trajectory.regime == fastrail.codes.CRUISE) >= 20  # a real hold phase
+    assert np.sum(res.trajectory.regime == fastrail.kernels.codes.CRUISE) >= 20  # a real hold phase
     A, B, C = veh.davis_a_n, veh.davis_b_n_s_m, veh.davis_c_n_s2_m2
     u_theory = v_hold**2 * (B + 2 * C * v_hold) / (A + 2 * B * v_hold + 3 * C * v_hold**2)
     u_model = coast_to_brake_speed(res, veh, length)

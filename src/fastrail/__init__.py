@@ -8,16 +8,20 @@ compiled with Numba; subsections run in parallel with joblib.
 """
 
 from .errors import FastrailError, InfeasibleError, SimulationError
-from .electric import BatteryElectricVehicle, DieselElectricVehicle, ElectricVehicle
-from .optimise import SearchSettings, evaluate_section, optimise, time_optimal
-from .allocation import TimeAllocation, allocate_time
-from .optimal_reference import DPGrid, format_gaps, optimal_reference, optimality_gaps
-from .hybrid import Battery, HybridVehicle, MotorGenerator
+from .vehicles.electric import BatteryElectricVehicle, DieselElectricVehicle, ElectricVehicle
+from .solve.api import SearchSettings, evaluate_section, optimise, time_optimal
+from .solve.allocation import TimeAllocation, allocate_time
+from .studies.optimal_reference import DPGrid, format_gaps, optimal_reference, optimality_gaps
+from .vehicles.components import Battery, MotorGenerator
+from .vehicles.hybrid import HybridVehicle
 from .results import JourneyResult, SectionResult, Trajectory, read_hdf5
-from .sweep import SweepResult, read_sweep, sweep
-from .track import Track, load_track
-from .compare import Comparison, compare
-from .vehicle import Engine, Gearbox, HydroMechanicVehicle, SimpleVehicle, TorqueConverter, load_vehicle
+from .studies.sweep import SweepResult, read_sweep, sweep
+from .track import Track
+from .io.toml import load_track
+from .studies.compare import Comparison, compare
+from .vehicles.components import Engine, Gearbox, TorqueConverter
+from .vehicles.conventional import HydroMechanicVehicle, SimpleVehicle
+from .io.toml import load_vehicle
 
 __version__ = "0.1.0"
 

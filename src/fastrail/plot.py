@@ -18,7 +18,7 @@ import os
 import numpy as np
 
 from . import validation as val
-from .codes import ACCEL, BRAKE, COAST, CRUISE, REGIME_NAMES
+from .kernels.codes import ACCEL, BRAKE, COAST, CRUISE, REGIME_NAMES
 from .errors import FastrailError
 from .results import JourneyResult, SectionResult
 
@@ -111,7 +111,7 @@ def _legs(result, section):
 def _track(result, track):
     """The Track to shade limits from: the given one, else rebuilt from a journey (None if none)."""
     if track is not None:
-        from .optimise import _track as as_track
+        from .solve.api import _track as as_track
 
         return as_track(track)
     if isinstance(result, JourneyResult) and result.track_json not in ("", "{}"):

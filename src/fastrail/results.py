@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .codes import REGIME_NAMES
+from .kernels.codes import REGIME_NAMES
 from .errors import FastrailError
 from .kernels import layout as L
 

@@ -7,13 +7,11 @@ its own direction of travel.
 """
 
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
 from . import validation as val
 from .errors import FastrailError
-from .tomlfile import load_toml, split_table
 
 KMH = 1.0 / 3.6
 GRADE_MAX = 0.1  # 100 permille: steeper is not a railway
@@ -283,67 +281,3 @@ class Track:
         return float(sum(s.dwell_after_s for s in self._sections))
 
 
-_DATA = Path(__file__).parent / "data"
-_TRACK_KEYS = {"stations_m", "names", "dwell_s", "return_journey", "v_start_m_s", "v_end_m_s"}
-
-
-def builtin_tracks():
-    return tuple(p.stem for p in sorted(_DATA.glob("*.toml")) if load_toml(p).get("kind") == "track")
-
-
-def load_track(name_or_path):
-    """A built-in line by name (e.g. ``"maintalbahn"``) or a line TOML file by path.
-
-    Parameters
-    ----------
-    name_or_path : str, path or Track
-        A built-in name (``"maintalbahn"``), a path to a line TOML file, or a Track (returned as
-        it is).
-
-    Returns
-    -------
-    Track
-    """
-    if isinstance(name_or_path, Track):
-        return name_or_path
-    path = Path(str(name_or_path))
-    if not path.suffix:
-        if str(name_or_path) not in builtin_tracks():
-            raise FastrailError(
-                f"unknown track {name_or_path!r}; built-in tracks: {', '.join(builtin_tracks())}"
-                " (or give a path to a .toml file)"
-            )
-        path = _DATA / f"{name_or_path}.toml"
-    doc = load_toml(path)
-    return track_from_dict(doc, where=str(path))
-
-
-def _kmh_pieces(where, table, key):
-    rows = table.get(key, [])
-    if not isinstance(rows, list):
-        raise FastrailError(f"{where}: {key} must be a list of [start_m, end_m, v_kmh]")
-    out = []
-    for i, r in enumerate(rows):
-        if not isinstance(r, list) or len(r) != 3:
-            raise FastrailError(f"{where}: {key}[{i}] must be [start_m, end_m, v_kmh], got {r!r}")
-        out.append((r[0], r[1], val.number(f"{key}[{i}].v_kmh", r[2], 0.0, 540.0, lo_open=True) * KMH))
-    return out
-
-
-def track_from_dict(doc, where="track"):
-    if doc.get("kind") != "track":
-        raise FastrailError(f"{where}: kind must be 'track', got {doc.get('kind')!r}")
-    val.known_keys(where, doc, {"kind", "name", "description", "sources", "line", "speed_limits"})
-    line = split_table(doc, "line", where, _TRACK_KEYS, required=True)
-    if "stations_m" not in line:
-        raise FastrailError(f"{where}: [line] is missing stations_m")
-    limits = split_table(doc, "speed_limits", where, {"forth_kmh", "back_kmh", "gradients"}, required=True)
-    forth = _kmh_pieces(where, limits, "forth_kmh")
-    back = _kmh_pieces(where, limits, "back_kmh") if "back_kmh" in limits else None
-    grads = [tuple(r) for r in limits.get("gradients", [])]
-    return Track(
-        stations_m=line["stations_m"], speed_limits=forth, gradients=grads,
-        dwell_s=line.get("dwell_s", 0.0), names=line.get("names"), speed_limits_back=back,
-        return_journey=line.get("return_journey", True), name=doc.get("name", "custom"),
-        v_start_m_s=line.get("v_start_m_s", 0.0), v_end_m_s=line.get("v_end_m_s", 0.0),
-    )

@@ -24,8 +24,8 @@ import math
 
 import numpy as np
 
-from .._jit import jit, jit_inline
-from ..codes import KIND_HYDRO
+from ._jit import jit, jit_inline
+from .codes import KIND_HYDRO
 from .layout import (
     AMAX,
     BDEC,

@@ -11,7 +11,7 @@ Branchy physics therefore takes scalars; table lookups happen in the step loop.
 
 import math
 
-from .._jit import jit_inline as jit
+from ._jit import jit_inline as jit
 
 
 @jit

@@ -7,8 +7,8 @@ subsection.
 
 import math
 
-from .._jit import jit
-from ..codes import (
+from ._jit import jit
+from .codes import (
     OK,
     SEARCH_EARLY,
     SEARCH_INFEASIBLE,

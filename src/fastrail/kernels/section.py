@@ -21,9 +21,9 @@ import math
 
 import numpy as np
 
-from .._jit import jit, jit_inline
+from ._jit import jit, jit_inline
 from .families import FAMILY_HYBRID, FAMILY_HYDRO, N_CORE
-from ..codes import ACCEL, BRAKE, COAST, CRUISE, OK, OVERRUN, SRC_BATTERY, SRC_GENSET, STALL, STEP_CAP
+from .codes import ACCEL, BRAKE, COAST, CRUISE, OK, OVERRUN, SRC_BATTERY, SRC_GENSET, STALL, STEP_CAP
 from .layout import (
     AMAX,
     AUX_EL,

@@ -26,11 +26,12 @@ import numpy as np
 from scipy.optimize import brentq
 
 from .codes import KIND_HYDRO, KIND_SIMPLE, SRC_BATTERY, SRC_GENSET, SRC_WIRE
-from .errors import FastrailError
-from .kernels import layout as L
-from .kernels.families import FAMILY_HYBRID, FAMILY_HYDRO, FAMILY_SIMPLE
-from .hybrid import STRATEGY_CODES, HybridVehicle
-from .vehicle import GRAVITY_M_S2, RPM, HydroMechanicVehicle, SimpleVehicle
+from ..errors import FastrailError
+from . import layout as L
+from .families import FAMILY_HYBRID, FAMILY_HYDRO, FAMILY_SIMPLE
+from ..vehicles.hybrid import STRATEGY_CODES, HybridVehicle
+from ..vehicles.components import GRAVITY_M_S2, RPM
+from ..vehicles.conventional import HydroMechanicVehicle, SimpleVehicle
 
 TQ_STEP_RPM = 5.0  # full-load table step: breakpoints on multiples of 5 rpm are kept exactly
 CT_GRID = 321  # nodes of the converter max-torque table between rest and lock-up (interpolation < 1e-4)
@@ -56,7 +57,7 @@ def _pack_core(vehicle):
         return _pack_hydro(vehicle)
     if isinstance(vehicle, HybridVehicle):
         return _pack_hybrid(vehicle)
-    from .electric import BatteryElectricVehicle, DieselElectricVehicle, ElectricVehicle
+    from ..vehicles.electric import BatteryElectricVehicle, DieselElectricVehicle, ElectricVehicle
 
     if isinstance(vehicle, ElectricVehicle):
         return _pack_electric(vehicle)
@@ -174,7 +175,7 @@ def genset_tables(engine, n_engines, generator_efficiency):
     curve (only within one step's overshoot of the power cap) the Willans line is extended at the
     speed of the largest power.
     """
-    from .electric import genset_max_power_w
+    from ..vehicles.electric import genset_max_power_w
 
     e = engine
     fuel_k = 1.0 / (e.indicated_efficiency * e.fuel_lhv_j_kg)

@@ -31,8 +31,8 @@ def add_plot_command(sub):
 
 
 def cmd_plot(args):
-    from .plot import plot_journey
-    from .results import read_hdf5
+    from ..plot import plot_journey
+    from ..results import read_hdf5
 
     journey = read_hdf5(args.results)
     reference = read_hdf5(args.reference) if args.reference else None
@@ -47,7 +47,7 @@ def cmd_plot(args):
 
 def write_paper_figures(folder, fastest, opt, hyb_fast, hyb1, hyb2):
     """``fastrail paper --figures DIR``: Figs. 5, 8, 9 and 10 from the runs just made."""
-    from .plot import paper_figures
+    from ..plot import paper_figures
 
     for path in paper_figures(folder, fastest, opt, hyb_fast, hyb1, hyb2).values():
         print(f"figure written to {path}")

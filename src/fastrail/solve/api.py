@@ -14,8 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import validation as val
-from .codes import (
+from .. import validation as val
+from ..kernels.codes import (
     OK,
     STALL,
     STEP_CAP,
@@ -26,16 +26,18 @@ from .codes import (
     SEARCH_SOC_LOW,
     STATUS_NAMES,
 )
-from .errors import FastrailError, InfeasibleError, SimulationError
-from .kernels import layout as L
-from .hybrid import HybridVehicle
-from .kernels.search import optimise_braking, optimise_section, solve_cruise_end
-from .kernels.section import NO_COAST, run, simulate
-from .packing import max_steps_for, pack_section, pack_vehicle
-from .results import JourneyResult, SectionResult, Trajectory
-from .track import Track, load_track
-from .vehicle import HydroMechanicVehicle, SimpleVehicle, load_vehicle
-from . import electric as el
+from ..errors import FastrailError, InfeasibleError, SimulationError
+from ..kernels import layout as L
+from ..vehicles.hybrid import HybridVehicle
+from ..kernels.search import optimise_braking, optimise_section, solve_cruise_end
+from ..kernels.section import NO_COAST, run, simulate
+from ..kernels.pack import max_steps_for, pack_section, pack_vehicle
+from ..results import JourneyResult, SectionResult, Trajectory
+from ..track import Track
+from ..io.toml import load_track
+from ..vehicles.conventional import HydroMechanicVehicle, SimpleVehicle
+from ..io.toml import load_vehicle
+from ..vehicles import electric as el
 
 
 @dataclass(frozen=True)
@@ -139,7 +141,7 @@ def idle_fuel_rate_kg_s(vehicle):
     w = vp[L.W_IDLE]
     p_shaft = vp[L.PAUX]
     if vp[L.HYB] == 1.0:
-        from .kernels.powertrain import mg_for_battery
+        from ..kernels.powertrain import mg_for_battery
 
         p_mg = mg_for_battery(0.0, w, vp[L.P_AUX_EL], vp[L.MG_KCU], vp[L.MG_KFE], vp[L.MG_P0], vp[L.CONV_ETA])
         p_shaft += -p_mg / (vp[L.C1_ETA] * vp[L.C2_ETA])
@@ -377,7 +379,7 @@ def _battery_sections(vehicle, rows):
     draw on the battery while standing), reset to ``battery.soc_start`` at each terminus (charged
     there: the start of the forth and of the back journey). InfeasibleError where the SOC reaches
     its floor, naming the subsection and the position."""
-    from .kernels.powertrain import battery_current
+    from ..kernels.powertrain import battery_current
 
     bat = vehicle.battery
     aux = vehicle.aux_power_w

@@ -22,7 +22,7 @@ BOUNDSCHECK = os.environ.get("FASTRAIL_BOUNDSCHECK", "0") == "1"
 def _kernel_source_hash():
     here = Path(__file__).parent
     h = hashlib.sha256()
-    for path in sorted([here / "_jit.py", here / "codes.py", *(here / "kernels").glob("*.py")]):
+    for path in sorted(here.glob("*.py")):
         h.update(path.name.encode())
         h.update(path.read_bytes())
     h.update(f"{numba.__version__} boundscheck={BOUNDSCHECK}".encode())

@@ -12,9 +12,9 @@ over the charging efficiency for a battery-electric one (charged at the termini)
 
 from dataclasses import dataclass
 
-from . import validation as val
-from .errors import FastrailError
-from .optimise import _track, _vehicle, optimise, running_time_targets
+from .. import validation as val
+from ..errors import FastrailError
+from ..solve.api import _track, _vehicle, optimise, running_time_targets
 
 # Well-to-wheel diesel: EN 16258 default for diesel with 5 % biofuel, 3.80 kg CO2e/kg, at 0.835 kg/l
 # (EN 590) = 3.17 kg/l (tank-to-wheel 3.04 kg/kg = 2.54 kg/l; DEFRA's 2.63 kg/l). Well-to-wheel, so

@@ -75,7 +75,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from .codes import (
+from ..kernels.codes import (
     ACCEL,
     BRAKE,
     COAST,
@@ -92,12 +92,13 @@ from .codes import (
     STALL,
     STEP_CAP,
 )
-from .errors import FastrailError
-from .hybrid import HybridVehicle
-from .kernels import layout as L  # index constants only
-from .packing import max_steps_for, pack_vehicle
-from .results import BATTERY_FIELDS, ELECTRIC_FIELDS, HYBRID_FIELDS, TRAJECTORY_FIELDS
-from .vehicle import GRAVITY_M_S2, RPM, HydroMechanicVehicle, SimpleVehicle
+from ..errors import FastrailError
+from ..vehicles.hybrid import HybridVehicle
+from ..kernels import layout as L  # index constants only
+from ..kernels.pack import max_steps_for, pack_vehicle
+from ..results import BATTERY_FIELDS, ELECTRIC_FIELDS, HYBRID_FIELDS, TRAJECTORY_FIELDS
+from ..vehicles.components import GRAVITY_M_S2, RPM
+from ..vehicles.conventional import HydroMechanicVehicle, SimpleVehicle
 
 # --- planner constants (the kernel's; a test checks that they are equal)
 EPS_X = 1e-6  # [m] positions closer than this are the same point
@@ -556,7 +557,7 @@ class ElectricTraction(SimpleTraction):
 
     @classmethod
     def of(cls, vehicle):
-        from .electric import BatteryElectricVehicle, DieselElectricVehicle
+        from ..vehicles.electric import BatteryElectricVehicle, DieselElectricVehicle
 
         packed = pack_vehicle(vehicle)
         vp = packed[0]
@@ -1105,7 +1106,7 @@ def train_model(vehicle):
     if isinstance(vehicle, SimpleVehicle):
         return Train(**common, davis_a_n=vehicle.davis_a_n, davis_b_n_s_m=vehicle.davis_b_n_s_m,
                      davis_c_n_s2_m2=vehicle.davis_c_n_s2_m2, powertrain=SimpleTraction.of(vehicle))
-    from .electric import is_electric
+    from ..vehicles.electric import is_electric
 
     if is_electric(vehicle):
         # the planner's braking deceleration (lowered without a friction brake), Davis resistance

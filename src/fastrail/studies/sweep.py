@@ -18,10 +18,10 @@ import time
 
 import numpy as np
 
-from . import validation as val
-from .errors import FastrailError, InfeasibleError, SimulationError
-from .hybrid import HybridVehicle
-from .optimise import (
+from .. import validation as val
+from ..errors import FastrailError, InfeasibleError, SimulationError
+from ..vehicles.hybrid import HybridVehicle
+from ..solve.api import (
     SearchSettings,
     _hybrid_active,
     _optimise_chunk,
@@ -31,7 +31,7 @@ from .optimise import (
     running_time_targets,
     _fastest_rows,
 )
-from .vehicle import SimpleVehicle
+from ..vehicles.conventional import SimpleVehicle
 
 _FORMAT = "fastrail-sweep"
 SETTINGS_PATHS = ("reserve", "optimise_braking")
@@ -163,7 +163,7 @@ def _check_paths(vehicle, cases):
 def _electric_summary(vehicle, track, reserve, braking, settings):
     """One case of an electric, battery-electric or diesel-electric vehicle, through the full journey
     path (their supply, SOC carried through the stops and energy split need it)."""
-    from .optimise import optimise, time_optimal
+    from ..solve.api import optimise, time_optimal
 
     fastest = time_optimal(vehicle, track)
     opt = optimise(vehicle, track, reserve=reserve, n_jobs=1, settings=settings, optimise_braking=braking)
@@ -186,7 +186,7 @@ def _electric_summary(vehicle, track, reserve, braking, settings):
 
 def journey_summary(vehicle, track, reserve, braking, settings):
     """Totals and per-subsection results of one case, without trajectories (the sweep's lean path)."""
-    from .electric import is_electric
+    from ..vehicles.electric import is_electric
 
     if is_electric(vehicle):
         return _electric_summary(vehicle, track, reserve, braking, settings)
@@ -250,7 +250,7 @@ _UNITS = {"fuel_l": "l", "energy_kwh": "kWh", "time_s": "s", "fuel_time_optimal_
 
 
 def _spec_json(vehicle, track, cases, base, settings):
-    from .optimise import _to_json
+    from ..solve.api import _to_json
 
     spec = {"vehicle": json.loads(_to_json(vehicle)), "track": json.loads(_to_json(track)),
             "paths": list(cases[0]), "cases": [[_plain(c[p]) for p in cases[0]] for c in cases],
@@ -597,7 +597,7 @@ def _dask_client(address, n_local):
 
 def load_spec(path):
     """A sweep spec TOML: top-level vehicle, track, optional reserve / optimise_braking, [grid]."""
-    from .tomlfile import load_toml
+    from ..io.toml import load_toml
 
     doc = load_toml(path)
     val.known_keys(str(path), doc, {"vehicle", "track", "reserve", "optimise_braking", "grid", "store", "description"})

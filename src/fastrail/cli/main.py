@@ -8,7 +8,7 @@ import json
 import sys
 import time
 
-from .errors import FastrailError, SimulationError
+from ..errors import FastrailError, SimulationError
 
 
 def _fmt_table(rows):
@@ -22,8 +22,8 @@ def _fmt_table(rows):
 
 
 def _cmd_optimise(args):
-    from . import optimise, time_optimal
-    from .optimise import _track, _vehicle
+    from .. import optimise, time_optimal
+    from ..solve.api import _track, _vehicle
 
     vehicle = _vehicle(args.vehicle)
     track = _track(args.track)
@@ -31,7 +31,7 @@ def _cmd_optimise(args):
     fastest = time_optimal(vehicle, track)
     uniform = None
     if args.allocation == "optimal":
-        from .allocation import allocate_time
+        from ..solve.allocation import allocate_time
 
         alloc = allocate_time(vehicle, track, total_time_s=args.total_time, reserve=args.reserve, n_jobs=args.jobs,
                               optimise_braking=args.optimise_braking)
@@ -69,8 +69,15 @@ def _cmd_optimise(args):
 
 
 def _cmd_paper(args):
-    from . import load_track, load_vehicle, optimise, time_optimal
-    from .paper import beyond_rows_json, beyond_rows_text, table_i, table_i_json, table_ii, table_ii_json
+    from .. import load_track, load_vehicle, optimise, time_optimal
+    from ..studies.paper import (
+        beyond_rows_json,
+        beyond_rows_text,
+        table_i,
+        table_i_json,
+        table_ii,
+        table_ii_json,
+    )
 
     vehicle = load_vehicle("vt642")
     hybrid = load_vehicle("vt642-hybrid")
@@ -84,7 +91,7 @@ def _cmd_paper(args):
     beyond = _beyond_the_paper(vehicle, hybrid, track, opt, hyb1, args.jobs)
     gaps = refined = None
     if not args.no_reference:
-        from .optimal_reference import optimality_gaps
+        from ..studies.optimal_reference import optimality_gaps
 
         gaps = optimality_gaps(vehicle, track, opt, n_jobs=args.jobs, refine=False)
         refined = optimality_gaps(vehicle, track, opt, n_jobs=args.jobs, refine=True, indices=REFINED_SUBSECTIONS)
@@ -96,7 +103,7 @@ def _cmd_paper(args):
     print()
     print(beyond_rows_text(beyond))
     if gaps is not None:
-        from .optimal_reference import format_gaps
+        from ..studies.optimal_reference import format_gaps
 
         print()
         print(format_gaps(gaps))
@@ -110,7 +117,7 @@ def _cmd_paper(args):
                        "optimality_gap": None if gaps is None else _gaps_json(gaps, refined)}, fh, indent=2)
         print(f"tables written to {args.json}")
     if args.figures:
-        from .cli_plot import write_paper_figures
+        from .plot import write_paper_figures
 
         write_paper_figures(args.figures, fastest, opt, hyb_fast, hyb1, hyb2)
     return 0
@@ -129,8 +136,8 @@ def _gaps_json(gaps, refined):
 
 def _beyond_the_paper(vehicle, hybrid, track, opt, hyb1, jobs):
     """Rows below Tables I and II: what the paper's method leaves on the table."""
-    from . import optimise
-    from .allocation import allocate_time
+    from .. import optimise
+    from ..solve.allocation import allocate_time
 
     rows = []
     diesel_alloc = allocate_time(vehicle, track, reserve=0.10, n_jobs=jobs)
@@ -154,7 +161,7 @@ def _soc_note(journey):
 
 
 def _cmd_compare(args):
-    from .compare import compare
+    from ..studies.compare import compare
 
     names = [n.strip() for n in args.vehicles.split(",") if n.strip()]
     t0 = time.perf_counter()
@@ -182,7 +189,7 @@ def _factor(text):
 
 
 def _cmd_sweep(args):
-    from .sweep import load_spec, sweep
+    from ..studies.sweep import load_spec, sweep
 
     spec = load_spec(args.spec)
     store = args.store or spec["store"] or "sweep.h5"
@@ -219,7 +226,7 @@ def _reserve(text):
 
 
 def build_parser():
-    from . import __version__
+    from .. import __version__
 
     p = argparse.ArgumentParser(prog="fastrail", description="Fuel-optimal driving of diesel and hybrid trains.")
     p.add_argument("--version", action="version", version=f"fastrail {__version__}")
@@ -240,7 +247,7 @@ def build_parser():
     o.add_argument("--optimise-braking", action="store_true",
                    help="hybrid only: also search the braking-force factor q (the paper's Hybrid 2)")
     o.set_defaults(func=_cmd_optimise)
-    from .compare import CO2_DIESEL_KG_L, CO2_GRID_KG_KWH
+    from ..studies.compare import CO2_DIESEL_KG_L, CO2_GRID_KG_KWH
 
     c = sub.add_parser("compare", help="fuel/energy, time and CO2 of several vehicles on one line",
                        description="Fuel-optimised journey of every vehicle (hybrid: Hybrid 1) on one line; prints "
@@ -278,7 +285,7 @@ def build_parser():
                    help="skip the DP global-optimum reference and the optimality-gap table (~20 s)")
     q.add_argument("--figures", metavar="DIR", help="also write Figs. 5, 8, 9 and 10 as PNGs to DIR")
     q.set_defaults(func=_cmd_paper)
-    from .cli_plot import add_plot_command
+    from .plot import add_plot_command
 
     add_plot_command(sub)
     return p
@@ -296,6 +303,3 @@ def main(argv=None):
         print("fastrail: interrupted", file=sys.stderr)
         return 130
 
-
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())

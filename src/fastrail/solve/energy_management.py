@@ -27,11 +27,11 @@ the SOC at the journey's end equals the start.
 
 import math
 
-from .codes import OK
-from .errors import FastrailError, InfeasibleError, SimulationError
-from .hybrid import STRATEGY_CODES, HybridVehicle
-from .kernels.section import run
-from .packing import max_steps_for, pack_section, pack_vehicle
+from ..kernels.codes import OK
+from ..errors import FastrailError, InfeasibleError, SimulationError
+from ..vehicles.hybrid import STRATEGY_CODES, HybridVehicle
+from ..kernels.section import run
+from ..kernels.pack import max_steps_for, pack_section, pack_vehicle
 
 STRATEGIES = tuple(STRATEGY_CODES)
 SOC_BALANCES = ("subsection", "journey")
@@ -159,7 +159,7 @@ def compare_strategies(vehicle, track, n_jobs=2, optimise_braking=False, **kwarg
     **kwargs
         Further keyword arguments of :func:`fastrail.optimise` (reserve, settings, ...).
     """
-    from .optimise import optimise
+    from .api import optimise
 
     return {(s, b): optimise(vehicle, track, n_jobs=n_jobs, optimise_braking=optimise_braking, strategy=s,
                              soc_balance=b, **kwargs)

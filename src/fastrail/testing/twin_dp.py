@@ -13,9 +13,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .kernels import layout as L
-from .packing import pack_vehicle
-from .vehicle import GRAVITY_M_S2, SimpleVehicle
+from ..kernels import layout as L
+from ..kernels.pack import pack_vehicle
+from ..vehicles.components import GRAVITY_M_S2
+from ..vehicles.conventional import SimpleVehicle
 
 KERNEL_STEP_S = 1.0  # the step kernel's traction limit lags the speed by up to one step
 

@@ -35,14 +35,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import validation as val
-from .codes import ACCEL, BRAKE, COAST, CRUISE
-from .errors import FastrailError, InfeasibleError
-from .hybrid import HybridVehicle
-from .kernels import layout as L
-from .kernels.dp import solve, traction_envelope, transition_fuel
-from .packing import pack_vehicle
-from .vehicle import SimpleVehicle
+from .. import validation as val
+from ..kernels.codes import ACCEL, BRAKE, COAST, CRUISE
+from ..errors import FastrailError, InfeasibleError
+from ..vehicles.hybrid import HybridVehicle
+from ..kernels import layout as L
+from ..kernels.dp import solve, traction_envelope, transition_fuel
+from ..kernels.pack import pack_vehicle
+from ..vehicles.conventional import SimpleVehicle
 
 DS_RANGE_M = (1.0, 500.0)
 DA_RANGE_M_S2 = (1e-4, 0.5)
@@ -404,7 +404,7 @@ def _grid(grid):
 
 def minimum_running_time_s(vehicle, track, index):
     """The time-optimal running time of subsection ``index`` (:func:`fastrail.time_optimal`) [s]."""
-    from .optimise import _fastest_rows
+    from ..solve.api import _fastest_rows
 
     return _fastest_rows(vehicle, track)[index][0]
 
@@ -416,7 +416,7 @@ def solve_section(vehicle, section, target_time_s, grid, solver="compiled", time
     """
     t0 = _time.perf_counter()
     if solver == "python":
-        from .reference_dp import build_problem_reference, solve_reference
+        from ..testing.twin_dp import build_problem_reference, solve_reference
 
         problem = build_problem_reference(vehicle, section, grid)
         solve_at = lambda lam: solve_reference(problem, lam)  # noqa: E731
@@ -457,7 +457,7 @@ def optimal_reference(vehicle, track, index, target_time_s, grid=None, refine=Tr
     -------
     OptimalReference
     """
-    from .optimise import _section_label, _track, _vehicle, check_climbable
+    from ..solve.api import _section_label, _track, _vehicle, check_climbable
 
     vehicle, track = _vehicle(vehicle), _track(track)
     index = val.integer("index", index, 0, len(track.sections) - 1)
@@ -598,7 +598,7 @@ def optimality_gaps(vehicle, track, journey, n_jobs=2, grid=None, refine=True, i
     -------
     GapReport
     """
-    from .optimise import _n_jobs, _run_parallel, _track, _vehicle
+    from ..solve.api import _n_jobs, _run_parallel, _track, _vehicle
 
     vehicle, track = _vehicle(vehicle), _track(track)
     grid = _grid(grid)

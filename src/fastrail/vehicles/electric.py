@@ -17,10 +17,10 @@ import dataclasses
 import math
 from dataclasses import dataclass, field
 
-from . import validation as val
-from .errors import FastrailError
-from .hybrid import Battery
-from .vehicle import RPM, Engine, check_running_gear
+from .. import validation as val
+from ..errors import FastrailError
+from .components import RPM, Battery, Engine
+from .conventional import check_running_gear
 
 EFF_MIN = 0.01  # efficiencies below 1 % are input errors (and 1/eff would overflow on denormals)
 
@@ -389,52 +389,4 @@ def energy_is_cost(vehicle):
 
 # --- TOML
 
-_EV_KEYS = {f.name for f in dataclasses.fields(ElectricVehicle)}
-_DE_KEYS = {f.name for f in dataclasses.fields(DieselElectricVehicle)} - {"engine"}
-_BAT_KEYS = {f.name for f in dataclasses.fields(Battery)}
 
-
-def electric_from_dict(doc, where):
-    """Build an electric, battery-electric or diesel-electric vehicle from its TOML dict.
-
-    Parameters
-    ----------
-    doc : dict
-        The parsed TOML file (``kind`` one of ``"electric"``, ``"battery-electric"``, ``"diesel-electric"``).
-    where : str
-        The file, for error messages.
-    """
-    from .tomlfile import split_table
-
-    kind = doc.get("kind")
-    top = {k: v for k, v in doc.items() if k not in ("kind", "description", "sources")}
-    if kind == "electric":
-        val.known_keys(where, top, {"name", "vehicle"})
-        values = split_table(top, "vehicle", where, _EV_KEYS, required=True)
-        if "name" in top:
-            values["name"] = top["name"]
-        return _build(where, ElectricVehicle, values)
-    if kind == "battery-electric":
-        val.known_keys(where, top, {"name", "vehicle", "battery", "charging"})
-        values = split_table(top, "vehicle", where, _EV_KEYS, required=True)
-        battery = _build(where, Battery, split_table(top, "battery", where, _BAT_KEYS, required=True))
-        charging = split_table(top, "charging", where, {"charging_efficiency"})
-        name = top.get("name", "battery-electric")
-        traction = _build(where, ElectricVehicle, {**values, "name": name})
-        return BatteryElectricVehicle(traction=traction, battery=battery, name=name, **charging)
-    if kind == "diesel-electric":
-        val.known_keys(where, top, {"name", "vehicle", "engine"})
-        values = split_table(top, "vehicle", where, _DE_KEYS, required=True)
-        engine = _build(where, Engine, split_table(top, "engine", where, {f.name for f in dataclasses.fields(Engine)},
-                                                   required=True))
-        if "name" in top:
-            values["name"] = top["name"]
-        return _build(where, DieselElectricVehicle, {**values, "engine": engine})
-    raise FastrailError(f"{where}: kind must be one of {', '.join(ELECTRIC_KINDS)}, got {kind!r}")
-
-
-def _build(where, cls, values):
-    try:
-        return cls(**values)
-    except TypeError as exc:  # a required key missing
-        raise FastrailError(f"{where}: {cls.__name__}: {exc}") from None

@@ -28,12 +28,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import validation as val
-from .codes import OK, SEARCH_OK
-from .errors import FastrailError, InfeasibleError
-from .kernels.search import fuel_at
-from .kernels.section import NO_COAST, run
-from .optimise import (
+from .. import validation as val
+from ..kernels.codes import OK, SEARCH_OK
+from ..errors import FastrailError, InfeasibleError
+from ..kernels.search import fuel_at
+from ..kernels.section import NO_COAST, run
+from .api import (
     _hybrid_active,
     _n_jobs,
     _section_label,
@@ -47,7 +47,7 @@ from .optimise import (
     running_time_targets,
     search_rows,
 )
-from .packing import max_steps_for, pack_section, pack_vehicle
+from ..kernels.pack import max_steps_for, pack_section, pack_vehicle
 
 _SAMPLE_P_TOL = 1e-3  # p_va bracket of the upper sample [-]
 _SAMPLE_Q_TOL = 1e-2  # q bracket of the upper sample (Hybrid 2) [-]

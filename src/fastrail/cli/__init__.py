@@ -1,0 +1,5 @@
+"""The command line: ``fastrail optimise | compare | sweep | paper | plot``."""
+
+from .main import main
+
+__all__ = ["main"]
