@@ -9,7 +9,7 @@ import time
 
 import fastrail
 from fastrail.studies.optimal_reference import DEFAULT_GRID, solve_section, hull_cost, minimum_running_time_s
-from fastrail.solve.api import _fastest_rows
+from fastrail.solve.sections import fastest_rows
 
 
 def timed(vehicle, section, target, grid, repeats):
@@ -27,7 +27,7 @@ def main():
     fastrail.optimal_reference(veh, trk, 1, 1.1 * minimum_running_time_s(veh, trk, 1),
                                grid=fastrail.DPGrid(100.0, 0.05), refine=False)
     print(f"warm-up (compile or cache load): {time.perf_counter() - t0:.2f} s")
-    t_min = [t for t, _ in _fastest_rows(veh, trk)]
+    t_min = [t for t, _ in fastest_rows(veh, trk)]
     longest = max(range(len(trk.sections)), key=lambda i: trk.sections[i].length_m)
     for idx in (0, longest):
         sec = trk.sections[idx]

@@ -8,7 +8,7 @@ import argparse
 
 import fastrail
 from bench import median_time, ns_per_step
-from fastrail.solve.energy_management import COMBINATIONS
+from fastrail.studies.strategies import COMBINATIONS
 
 
 def main():

@@ -3,8 +3,6 @@
 import numpy as np
 
 from fastrail.kernels.codes import ACCEL, BRAKE, CRUISE
-from fastrail.kernels.pack import pack_vehicle
-from fastrail.vehicles.electric import is_electric
 from fastrail.vehicles.components import RPM
 from fastrail.vehicles.conventional import SimpleVehicle
 
@@ -48,7 +46,7 @@ def check_section(vehicle, section, res, target=None):
         assert np.all(np.isfinite(getattr(tr, name))), name
     assert np.isfinite(res.fuel_kg) and np.isfinite(res.energy_j)
     regenerates = (isinstance(vehicle, SimpleVehicle) and vehicle.regen_fraction > 0.0) or (
-        is_electric(vehicle) and vehicle.regen_efficiency > 0.0)
+        vehicle.is_electric and vehicle.regen_efficiency > 0.0)
     if not regenerates:
         assert res.energy_j >= 0.0  # only regeneration can make the net energy negative (downhill)
     # time: steps add up, the target is met
@@ -58,7 +56,7 @@ def check_section(vehicle, section, res, target=None):
     if isinstance(vehicle, SimpleVehicle):
         assert np.all(tr.traction_force_n <= vehicle.force_max_n * (1 + 1e-9))
         return
-    if is_electric(vehicle):
+    if vehicle.is_electric:
         check_electric(vehicle, section, res)
         return
     check_powertrain(vehicle, section, res)
@@ -90,7 +88,6 @@ def check_powertrain(vehicle, section, res):
     both = engaged[1:] & engaged[:-1]
     assert np.all(np.abs(np.diff(tr.gear))[both] <= 1)
     # fuel: the engine always burns at least its idle flow
-    vp = pack_vehicle(vehicle)[0]
     assert np.all(tr.fuel_rate >= 0.0)
 
 

@@ -7,7 +7,7 @@ import fastrail
 from fastrail import FastrailError
 from fastrail.testing import twin as ref
 from fastrail.kernels.codes import OK
-from fastrail.solve.energy_management import compare_strategies, format_comparison, soc_range
+from fastrail.studies.strategies import compare_strategies, format_comparison, soc_range
 from fastrail.kernels import layout as L
 from fastrail.kernels import powertrain
 from fastrail.kernels.section import NO_COAST, run

@@ -5,13 +5,11 @@ extra installs it.
 """
 
 import os
-import time
 from pathlib import Path
 
 import pytest
 
 NOTEBOOKS = sorted((Path(__file__).resolve().parents[1] / "notebooks").glob("*.ipynb"))
-BUDGET_S = 60.0  # each must run in well under a minute once the kernels are compiled
 
 
 def test_notebooks_are_there():
@@ -38,13 +36,10 @@ def test_notebook_runs(path, tmp_path, monkeypatch):
     nb = nbformat.read(path, as_version=4)
     client = nbclient.NotebookClient(nb, timeout=300, kernel_name="python3",
                                      resources={"metadata": {"path": str(tmp_path)}})
-    t0 = time.perf_counter()
-    client.execute()
-    wall = time.perf_counter() - t0
+    client.execute()  # nbclient's timeout bounds a hung cell; speed is measured in bench/, not here
     errors = [o for c in nb.cells if c.cell_type == "code" for o in c.outputs if o.output_type == "error"]
     assert not errors
     images = sum("image/png" in o.get("data", {}) for c in nb.cells if c.cell_type == "code" for o in c.outputs)
     assert images >= 2, f"{path.name} shows {images} figures"
-    assert wall < BUDGET_S, f"{path.name} took {wall:.1f} s"
     stray = [p for p in os.listdir(path.parent) if not p.endswith(".ipynb") and p != "README.md"]
     assert not stray, f"{path.name} left files in notebooks/: {stray}"

@@ -27,7 +27,6 @@ from fastrail.kernels.codes import (
     COAST,
     CRUISE,
     OK,
-    OVERRUN,
     SEARCH_EARLY,
     SEARCH_INFEASIBLE,
     SEARCH_OK,

@@ -18,7 +18,7 @@ def closed_form_min_time(veh, length):
     t_acc(V) = m_e/sqrt((F-A) C) atanh(V sqrt(C/(F-A))); braking at b: V^2/(2b) and V/b.
     """
     me = veh.rot_factor * veh.mass_kg
-    f, a, c, b = veh.force_max_n - veh.davis_a_n, veh.davis_a_n, veh.davis_c_n_s2_m2, veh.brake_decel_m_s2
+    f, c, b = veh.force_max_n - veh.davis_a_n, veh.davis_c_n_s2_m2, veh.brake_decel_m_s2
 
     def s_acc(v):
         return me / (2 * c) * math.log(f / (f - c * v * v))

@@ -9,7 +9,8 @@ compiled with Numba; subsections run in parallel with joblib.
 
 from .errors import FastrailError, InfeasibleError, SimulationError
 from .vehicles.electric import BatteryElectricVehicle, DieselElectricVehicle, ElectricVehicle
-from .solve.api import SearchSettings, evaluate_section, optimise, time_optimal
+from .solve.inputs import SearchSettings
+from .solve.api import evaluate_section, optimise, time_optimal
 from .solve.allocation import TimeAllocation, allocate_time
 from .studies.optimal_reference import DPGrid, format_gaps, optimal_reference, optimality_gaps
 from .vehicles.components import Battery, MotorGenerator

@@ -111,7 +111,7 @@ def _legs(result, section):
 def _track(result, track):
     """The Track to shade limits from: the given one, else rebuilt from a journey (None if none)."""
     if track is not None:
-        from .solve.api import _track as as_track
+        from .solve.inputs import as_track
 
         return as_track(track)
     if isinstance(result, JourneyResult) and result.track_json not in ("", "{}"):

@@ -45,7 +45,7 @@ HYBRID_FIELDS = {
     "battery_current_a": (L.REC_I_BATT, "A"),
     "chemical_power_w": (L.REC_P_CHEM, "W"),
 }
-# electric traction (fastrail.electric): the supply and the electric brake
+# electric traction (fastrail.vehicles.electric): the supply and the electric brake
 ELECTRIC_FIELDS = {
     "supply_power_w": (L.REC_P_SUPPLY, "W"),
     "electric_brake_force_n": (L.REC_F_REGEN, "N"),
@@ -63,7 +63,7 @@ class Trajectory:
 
     ``traction_force_n`` and ``braking_force_n`` are the step's work divided by its distance, so
     that ``sum(force * diff(s))`` is the work; ``gear`` is 1-based (0 for the simple vehicle);
-    ``regime`` uses ``fastrail.codes`` (1 accelerate, 2 cruise, 3 coast, 4 brake).
+    ``regime`` uses ``fastrail.kernels.codes`` (1 accelerate, 2 cruise, 3 coast, 4 brake).
 
     A battery-electric vehicle's trajectory holds ``soc``, ``battery_power_w``,
     ``battery_current_a`` and ``chemical_power_w`` of its (whole) battery.
@@ -81,7 +81,7 @@ class Trajectory:
     gear : numpy.ndarray
         Gear, 1-based (0 for the simple vehicle) [-].
     regime : numpy.ndarray
-        Planner regime (``fastrail.codes``: 1 accelerate, 2 cruise, 3 coast, 4 brake) [-].
+        Planner regime (``fastrail.kernels.codes``: 1 accelerate, 2 cruise, 3 coast, 4 brake) [-].
     engine_speed_rad_s : numpy.ndarray
         Engine speed in the traction part of the step, idle otherwise [rad/s].
     engine_torque_nm : numpy.ndarray

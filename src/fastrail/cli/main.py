@@ -23,10 +23,10 @@ def _fmt_table(rows):
 
 def _cmd_optimise(args):
     from .. import optimise, time_optimal
-    from ..solve.api import _track, _vehicle
+    from ..solve.inputs import as_track, as_vehicle
 
-    vehicle = _vehicle(args.vehicle)
-    track = _track(args.track)
+    vehicle = as_vehicle(args.vehicle)
+    track = as_track(args.track)
     t0 = time.perf_counter()
     fastest = time_optimal(vehicle, track)
     uniform = None

@@ -1,5 +1,5 @@
 """Compiled kernels: flat arrays and scalars in, numbers or preallocated arrays out; no objects, no I/O.
 
 The Python API (``fastrail.optimise`` and friends) validates input, packs it with
-``fastrail.packing`` and calls these; ``fastrail.reference`` is their slow plain-Python twin.
+``fastrail.kernels.pack`` and calls these; ``fastrail.testing.twin`` is their slow plain-Python twin.
 """

@@ -117,7 +117,7 @@ def diesel_force_max(v, vp, kw, kf, av_t, ct_t):
 def traction_envelope(veh, v):
     """Traction force limit [N] at each speed of ``v`` (the simple vehicle's cap, or the diesel's
     best gear)."""
-    vp, kw, kf, tq_t, av_t, ct_t, c_tr, c_trl, ocv_t = veh[0], veh[1], veh[2], veh[3], veh[4], veh[5], veh[6], veh[7], veh[8]
+    vp, kw, kf, _tq_t, av_t, ct_t, _c_tr, _c_trl, _ocv_t = veh[0], veh[1], veh[2], veh[3], veh[4], veh[5], veh[6], veh[7], veh[8]
     out = np.empty(v.shape[0])
     for i in range(v.shape[0]):
         if int(vp[KIND]) == KIND_HYDRO:
@@ -141,7 +141,7 @@ def transition_fuel(veh, f_static, ds, a, dt, vm, f_dyn, out, gear):
     its step-start speed, up to 1 s earlier, and the DP must not be stricter than the heuristic.
     The simple vehicle's limit, falling with speed, is taken at that speed.
     """
-    vp, kw, kf, tq_t, av_t, ct_t, c_tr, c_trl, ocv_t = veh[0], veh[1], veh[2], veh[3], veh[4], veh[5], veh[6], veh[7], veh[8]
+    vp, kw, kf, tq_t, av_t, ct_t, c_tr, c_trl, _ocv_t = veh[0], veh[1], veh[2], veh[3], veh[4], veh[5], veh[6], veh[7], veh[8]
     hydro = int(vp[KIND]) == KIND_HYDRO
     amax, bdec = vp[AMAX], vp[BDEC]
     idle_rate = 0.0

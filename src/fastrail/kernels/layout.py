@@ -1,7 +1,7 @@
 """Index constants of the flat vehicle-parameter array ``vp`` and of the trajectory record.
 
 ``vp`` holds every scalar of a vehicle in SI units; tables travel as separate arrays (see
-``fastrail.packing``). Module-level ints are compile-time constants for Numba.
+``fastrail.kernels.pack``). Module-level ints are compile-time constants for Numba.
 """
 
 # --- common to every vehicle kind

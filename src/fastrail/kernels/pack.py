@@ -12,7 +12,7 @@ The section tuple is the limit, gradient and braking-target arrays of a
 :class:`fastrail.track.Section` (the last target is the station, at the arrival speed), and a
 1-element array holding the departure speed.
 
-The simple kind's electric traction (``fastrail.electric``) uses the slots from ``RG_FCAP`` on; a
+The simple kind's electric traction (``fastrail.vehicles.electric``) uses the slots from ``RG_FCAP`` on; a
 diesel-electric vehicle's generator-set tables travel in the third and fourth table slots (fuel
 rate [kg/s] and engine speed [rad/s] over electrical power, step ``1 / vp[DE_INV_DX]``), which the
 simple kind does not use otherwise; a battery-electric vehicle uses the hybrid's battery slots and

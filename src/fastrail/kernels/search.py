@@ -1,6 +1,6 @@
 """Compiled searches of one subsection: s_cr by bisection, p_va by golden section (paper eq. 7).
 
-They never raise: each returns a status code of ``fastrail.codes`` that the Python layer turns
+They never raise: each returns a status code of ``fastrail.kernels.codes`` that the Python layer turns
 into a message. Keeping the nested searches in compiled code avoids ~10^3 Python calls per
 subsection.
 """

@@ -187,7 +187,7 @@ def _curve_crossing(s, v, a, b, xj, vj, tau_max):
 def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
     """Simulate one subsection.
 
-    Parameters: ``veh`` and ``sec`` are the packed tuples of ``fastrail.packing``; ``length`` [m];
+    Parameters: ``veh`` and ``sec`` are the packed tuples of ``fastrail.kernels.pack``; ``length`` [m];
     ``p_va`` desired-speed fraction; ``s_cr`` cruise end [m] (``NO_COAST`` never coasts); ``q``
     braking-force factor; ``x`` boosting factor of eq. (9) and ``soc0`` the starting state of
     charge (hybrid only; ignored otherwise); ``rec`` a (NREC, n) array filled per step when n > 0.

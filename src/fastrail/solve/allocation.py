@@ -33,20 +33,10 @@ from ..kernels.codes import OK, SEARCH_OK
 from ..errors import FastrailError, InfeasibleError
 from ..kernels.search import fuel_at
 from ..kernels.section import NO_COAST, run
-from .api import (
-    _hybrid_active,
-    _n_jobs,
-    _section_label,
-    _settings,
-    _track,
-    _vehicle,
-    _validate_journey,
-    _planning_vehicle,
-    journey_of,
-    optimised_sections,
-    running_time_targets,
-    search_rows,
-)
+from .energy_management import with_strategy
+from .sections import search_rows
+from .inputs import check_reserve, check_n_jobs, section_label, as_settings, as_track, as_vehicle, validate_journey
+from .journey import journey_of, optimised_sections, running_time_targets
 from ..kernels.pack import max_steps_for, pack_section, pack_vehicle
 
 _SAMPLE_P_TOL = 1e-3  # p_va bracket of the upper sample [-]
@@ -284,11 +274,11 @@ def _window_feasibility(windows, t_lo, t_hi, dwell, track):
         sec = track.sections[i]
         if earliest > hi:
             raise InfeasibleError(
-                f"window at the end of {_section_label(sec)}: latest_s = {hi:g} s is before the earliest "
+                f"window at the end of {section_label(sec)}: latest_s = {hi:g} s is before the earliest "
                 f"possible arrival {earliest:.1f} s (every subsection at its minimum running time)")
         if latest < lo:
             raise InfeasibleError(
-                f"window at the end of {_section_label(sec)}: earliest_s = {lo:g} s is after the latest "
+                f"window at the end of {section_label(sec)}: earliest_s = {lo:g} s is after the latest "
                 f"arrival the fuel-time models cover, {latest:.1f} s; raise total_time_s")
 
 
@@ -316,8 +306,8 @@ def _min_time_runs(vehicle, track, q, settings):
     pack it (a hybrid with its M/G on: the clutch losses make it a little slower than diesel-
     driven). At the minimum time the only run is p_va = 1 without coasting (for a hybrid with x
     balanced), so no p_va search is needed."""
-    veh = pack_vehicle(_planning_vehicle(vehicle))
-    hybrid = _hybrid_active(vehicle)
+    veh = pack_vehicle(vehicle.planning_vehicle())
+    hybrid = vehicle.hybrid_active
     soc0 = vehicle.battery.soc_start if hybrid else 0.5
     s = settings
     times, fuel = [], []
@@ -325,7 +315,7 @@ def _min_time_runs(vehicle, track, q, settings):
         psec, ms = pack_section(sec), max_steps_for(sec)
         st, t = run(veh, psec, sec.length_m, 1.0, NO_COAST, q, 0.0, soc0, ms)[:2]
         if st != OK:
-            raise InfeasibleError(f"{_section_label(sec)}: the time-optimal run does not arrive ({st})")
+            raise InfeasibleError(f"{section_label(sec)}: the time-optimal run does not arrive ({st})")
         f = fuel_at(veh, psec, sec.length_m, 1.0, q, t, soc0, hybrid, ms, s.time_tol_s, s.s_cr_tol_m, s.max_iter,
                     s.soc_tol)[0]
         times.append(float(t))
@@ -369,15 +359,13 @@ def allocate_time(vehicle, track, total_time_s=None, windows=None, reserve=0.10,
     -------
     TimeAllocation
     """
-    from .energy_management import with_strategy
-
-    vehicle, track = _vehicle(vehicle), _track(track)
+    vehicle, track = as_vehicle(vehicle), as_track(track)
     vehicle = with_strategy(vehicle, getattr(vehicle, "strategy", "constant"), soc_balance)
-    n_jobs = _n_jobs(n_jobs)
-    settings = _settings(settings)
-    reserve = val.number("reserve", reserve, 0.0, 10.0)
+    n_jobs = check_n_jobs(n_jobs)
+    settings = as_settings(settings)
+    reserve = check_reserve(reserve)
     q = val.number("q", q, 0.0, 1.0, lo_open=True)
-    _validate_journey(vehicle, track)
+    validate_journey(vehicle, track)
     n = len(track.sections)
     windows = _check_windows(windows, n)
     base = np.array(running_time_targets(vehicle, track, reserve, q, running_times_s))

@@ -21,15 +21,14 @@ Strategies (``HybridVehicle.strategy``, packed into ``kernels.layout.HYB_STRATEG
 SOC balance (``optimise(..., soc_balance=...)``): ``"subsection"`` balances each subsection with its
 own x (the paper's); ``"journey"`` takes the trajectories (p_va, s_cr, q) of the per-subsection
 optimisation and then one x for the whole journey, the SOC carried from subsection to subsection
-(the dwell is SOC-neutral, see ``optimise.idle_fuel_rate_kg_s``), found by false position so that
+(the dwell is SOC-neutral, see ``solve.sections.idle_fuel_rate_kg_s``), found by false position so that
 the SOC at the journey's end equals the start.
 """
 
-import math
 
 from ..kernels.codes import OK
 from ..errors import FastrailError, InfeasibleError, SimulationError
-from ..vehicles.hybrid import STRATEGY_CODES, HybridVehicle
+from ..vehicles.hybrid import STRATEGY_CODES
 from ..kernels.section import run
 from ..kernels.pack import max_steps_for, pack_section, pack_vehicle
 
@@ -54,8 +53,7 @@ def with_strategy(vehicle, strategy, soc_balance):
     if soc_balance not in SOC_BALANCES:
         raise FastrailError(f"soc_balance = {soc_balance!r} is unknown; allowed: "
                             f"{', '.join(map(repr, SOC_BALANCES))}")
-    hybrid = isinstance(vehicle, HybridVehicle) and vehicle.mg_enabled
-    if not hybrid:
+    if not vehicle.hybrid_active:
         if (strategy, soc_balance) != ("constant", "subsection"):
             raise FastrailError(f"strategy = {strategy!r}, soc_balance = {soc_balance!r}: energy management needs a "
                                 f"hybrid vehicle with its M/G enabled; {vehicle.name} has none (allowed: "
@@ -140,62 +138,3 @@ def balance_journey(vehicle, items, rows, settings):
     return result(x, socs, runs)
 
 
-COMBINATIONS = tuple((s, b) for s in STRATEGIES for b in SOC_BALANCES)
-
-
-def compare_strategies(vehicle, track, n_jobs=2, optimise_braking=False, **kwargs):
-    """Every strategy x SOC balance on one hybrid and line: {(strategy, balance): JourneyResult}.
-
-    Parameters
-    ----------
-    vehicle : HybridVehicle or str
-        The hybrid, or a built-in name / TOML path.
-    track : Track or str
-        The line, or a built-in name / TOML path.
-    n_jobs : int
-        Parallel joblib workers of each optimisation.
-    optimise_braking : bool
-        Also search the braking-force factor q (the paper's Hybrid 2).
-    **kwargs
-        Further keyword arguments of :func:`fastrail.optimise` (reserve, settings, ...).
-    """
-    from .api import optimise
-
-    return {(s, b): optimise(vehicle, track, n_jobs=n_jobs, optimise_braking=optimise_braking, strategy=s,
-                             soc_balance=b, **kwargs)
-            for s, b in COMBINATIONS}
-
-
-def soc_range(journey):
-    """(lowest, highest) SOC over a hybrid journey, every step start and the end [-].
-
-    Parameters
-    ----------
-    journey : JourneyResult
-        A hybrid journey.
-    """
-    lo, hi = math.inf, -math.inf
-    for s in journey.sections:
-        lo = min(lo, float(s.trajectory.soc.min()), s.soc_end)
-        hi = max(hi, float(s.trajectory.soc.max()), s.soc_end)
-    return lo, hi
-
-
-def format_comparison(results):
-    """A text table of :func:`compare_strategies`: fuel, saving vs constant/subsection, SOC range,
-    recuperated energy.
-
-    Parameters
-    ----------
-    results : dict
-        {(strategy, balance): JourneyResult} as :func:`compare_strategies` returns.
-    """
-    base = results[("constant", "subsection")].fuel_l
-    lines = [f"{'strategy':<10} {'SOC balance':<12} {'fuel [l]':>9} {'saving':>8} {'SOC range':>13} "
-             f"{'recup. [kWh]':>13}"]
-    for (s, b), j in results.items():
-        lo, hi = soc_range(j)
-        rec = sum(x.recuperated_j for x in j.sections) / 3.6e6
-        lines.append(f"{s:<10} {b:<12} {j.fuel_l:9.2f} {100.0 * (base - j.fuel_l) / base:7.2f}% "
-                     f"{lo:6.3f}-{hi:5.3f} {rec:13.2f}")
-    return "\n".join(lines)

@@ -14,7 +14,9 @@ from dataclasses import dataclass
 
 from .. import validation as val
 from ..errors import FastrailError
-from ..solve.api import _track, _vehicle, optimise, running_time_targets
+from ..solve.inputs import check_reserve, as_track, as_vehicle
+from ..solve.api import optimise
+from ..solve.journey import running_time_targets
 
 # Well-to-wheel diesel: EN 16258 default for diesel with 5 % biofuel, 3.80 kg CO2e/kg, at 0.835 kg/l
 # (EN 590) = 3.17 kg/l (tank-to-wheel 3.04 kg/kg = 2.54 kg/l; DEFRA's 2.63 kg/l). Well-to-wheel, so
@@ -147,11 +149,11 @@ def compare(track, vehicles, reserve=0.10, timing="first", co2_diesel_kg_l=CO2_D
     -------
     Comparison
     """
-    track = _track(track)
-    vehicles = [_vehicle(v) for v in vehicles]
+    track = as_track(track)
+    vehicles = [as_vehicle(v) for v in vehicles]
     if not vehicles:
         raise FastrailError("vehicles: give at least one vehicle")
-    reserve = val.number("reserve", reserve, 0.0, 10.0)
+    reserve = check_reserve(reserve)
     if timing not in ("first", "own"):
         raise FastrailError(f"timing must be 'first' or 'own', got {timing!r}")
     co2_d = val.number("co2_diesel_kg_l", co2_diesel_kg_l, 0.0, 10.0)

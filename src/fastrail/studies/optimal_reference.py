@@ -316,7 +316,7 @@ class OptimalReference:
     gear : numpy.ndarray
         Gear per stage, 1-based (0: none / simple vehicle) [-].
     regime : numpy.ndarray
-        Per stage (``fastrail.codes``): accelerate, cruise (traction, not faster), coast
+        Per stage (``fastrail.kernels.codes``): accelerate, cruise (traction, not faster), coast
         (|F| <= m_eff da, the grid's force resolution), brake [-].
     dt_s : numpy.ndarray
         Duration of every stage [s].
@@ -404,25 +404,19 @@ def _grid(grid):
 
 def minimum_running_time_s(vehicle, track, index):
     """The time-optimal running time of subsection ``index`` (:func:`fastrail.time_optimal`) [s]."""
-    from ..solve.api import _fastest_rows
+    from ..solve.sections import fastest_rows
 
-    return _fastest_rows(vehicle, track)[index][0]
+    return fastest_rows(vehicle, track)[index][0]
 
 
-def solve_section(vehicle, section, target_time_s, grid, solver="compiled", time_tol_s=0.05):
+def solve_section(vehicle, section, target_time_s, grid, time_tol_s=0.05):
     """The DP reference of one section on one grid (no refinement check): (problem, fast, slow, seconds).
 
-    ``solver`` "compiled" (``kernels.dp``) or "python" (the plain-Python twin, small grids only).
+    ``tests/test_dp.py`` holds ``kernels.dp`` equal to the plain-Python twin in ``fastrail.testing.twin_dp``.
     """
     t0 = _time.perf_counter()
-    if solver == "python":
-        from ..testing.twin_dp import build_problem_reference, solve_reference
-
-        problem = build_problem_reference(vehicle, section, grid)
-        solve_at = lambda lam: solve_reference(problem, lam)  # noqa: E731
-    else:
-        problem = build_problem(vehicle, section, grid)
-        solve_at = lambda lam: solve_compiled(problem, lam)  # noqa: E731
+    problem = build_problem(vehicle, section, grid)
+    solve_at = lambda lam: solve_compiled(problem, lam)  # noqa: E731
     fast, slow = price_search(solve_at, target_time_s, _lam_scale(vehicle, problem), time_tol_s)
     return problem, fast, slow, _time.perf_counter() - t0
 
@@ -457,9 +451,9 @@ def optimal_reference(vehicle, track, index, target_time_s, grid=None, refine=Tr
     -------
     OptimalReference
     """
-    from ..solve.api import _section_label, _track, _vehicle, check_climbable
+    from ..solve.inputs import section_label, as_track, as_vehicle, check_climbable
 
-    vehicle, track = _vehicle(vehicle), _track(track)
+    vehicle, track = as_vehicle(vehicle), as_track(track)
     index = val.integer("index", index, 0, len(track.sections) - 1)
     grid = _grid(grid)
     if not isinstance(refine, bool):
@@ -471,12 +465,12 @@ def optimal_reference(vehicle, track, index, target_time_s, grid=None, refine=Tr
     t_min = minimum_running_time_s(model, track, index)
     target = val.number("target_time_s", target_time_s, 0.0, 1e7, lo_open=True)
     if target < t_min:
-        raise InfeasibleError(f"{_section_label(section)}: target_time_s = {target:g} s is below the minimum "
+        raise InfeasibleError(f"{section_label(section)}: target_time_s = {target:g} s is below the minimum "
                               f"running time {t_min:.2f} s (fastrail.time_optimal); allowed: >= {t_min:.2f} s")
     problem, fast, slow, seconds = solve_section(model, section, target, grid, time_tol_s=time_tol_s)
     if fast is None:
         raise InfeasibleError(
-            f"{_section_label(section)}: on the grid ds_m = {grid.ds_m:g}, da_m_s2 = {grid.da_m_s2:g} the DP "
+            f"{section_label(section)}: on the grid ds_m = {grid.ds_m:g}, da_m_s2 = {grid.da_m_s2:g} the DP "
             f"cannot run in {target:g} s (its fastest takes {slow.time_s:.2f} s); refine the grid")
     cost = hull_cost(fast, slow, target)
     refined_cost = change = float("nan")
@@ -598,11 +592,12 @@ def optimality_gaps(vehicle, track, journey, n_jobs=2, grid=None, refine=True, i
     -------
     GapReport
     """
-    from ..solve.api import _n_jobs, _run_parallel, _track, _vehicle
+    from ..solve.inputs import check_n_jobs, as_track, as_vehicle
+    from ..solve.sections import run_parallel
 
-    vehicle, track = _vehicle(vehicle), _track(track)
+    vehicle, track = as_vehicle(vehicle), as_track(track)
     grid = _grid(grid)
-    n_jobs = _n_jobs(n_jobs)
+    n_jobs = check_n_jobs(n_jobs)
     simple = isinstance(vehicle, SimpleVehicle)
     by_index = {s.index: s for s in journey.sections}
     wanted = sorted(by_index) if indices is None else [val.integer("indices[]", i, 0, len(track.sections) - 1)
@@ -611,7 +606,7 @@ def optimality_gaps(vehicle, track, journey, n_jobs=2, grid=None, refine=True, i
         if i not in by_index:
             raise FastrailError(f"indices: subsection {i} is not in the journey (it has {sorted(by_index)})")
     items = [(i, by_index[i].time_s, by_index[i].energy_j if simple else by_index[i].fuel_kg) for i in wanted]
-    rows = _run_parallel(_gap_chunk, items, n_jobs, vehicle, track, grid, refine)
+    rows = run_parallel(_gap_chunk, items, n_jobs, vehicle, track, grid, refine)
     gap_rows = tuple(GapRow(index=i, time_s=t, heuristic=h, reference=r, gap=(h - r) / abs(r), refinement_change=c,
                             solve_s=s) for i, t, h, r, c, s in rows)
     return GapReport(rows=gap_rows, unit="J" if simple else "kg", grid=grid)

@@ -21,16 +21,9 @@ import numpy as np
 from .. import validation as val
 from ..errors import FastrailError, InfeasibleError, SimulationError
 from ..vehicles.hybrid import HybridVehicle
-from ..solve.api import (
-    SearchSettings,
-    _hybrid_active,
-    _optimise_chunk,
-    _track,
-    _vehicle,
-    idle_fuel_rate_kg_s,
-    running_time_targets,
-    _fastest_rows,
-)
+from ..solve.inputs import check_reserve, SearchSettings, as_track, as_vehicle
+from ..solve.sections import fastest_rows, idle_fuel_rate_kg_s, optimise_chunk
+from ..solve.journey import running_time_targets
 from ..vehicles.conventional import SimpleVehicle
 
 _FORMAT = "fastrail-sweep"
@@ -133,7 +126,7 @@ def build_case(vehicle, track, case, base_settings):
     braking = base_settings["optimise_braking"]
     for path, value in case.items():
         if path == "reserve":
-            reserve = val.number("reserve", value, 0.0, 10.0)
+            reserve = check_reserve(value)
         elif path == "optimise_braking":
             if not isinstance(value, (bool, np.bool_)):
                 raise FastrailError(f"optimise_braking must be true or false, got {value!r}")
@@ -142,8 +135,7 @@ def build_case(vehicle, track, case, base_settings):
             track = _apply_track(track, path, val.number(path, value))
         else:
             vehicle = _apply_vehicle(vehicle, resolve[path], val.number(path, value))
-    regen = getattr(vehicle, "kind", "") in ("electric", "battery-electric")
-    if braking and not (_hybrid_active(vehicle) or regen):
+    if braking and not vehicle.can_optimise_braking:
         raise FastrailError("optimise_braking needs a hybrid vehicle with its M/G enabled or an electric vehicle "
                             "with regenerative braking")
     return vehicle, track, reserve, braking
@@ -186,19 +178,17 @@ def _electric_summary(vehicle, track, reserve, braking, settings):
 
 def journey_summary(vehicle, track, reserve, braking, settings):
     """Totals and per-subsection results of one case, without trajectories (the sweep's lean path)."""
-    from ..vehicles.electric import is_electric
-
-    if is_electric(vehicle):
+    if vehicle.is_electric:
         return _electric_summary(vehicle, track, reserve, braking, settings)
-    fastest = _fastest_rows(vehicle, track)
+    fastest = fastest_rows(vehicle, track)
     if isinstance(vehicle, HybridVehicle):
         targets = running_time_targets(vehicle, track, reserve)  # the diesel's running times
     else:
         targets = [t * (1.0 + reserve) for t, _ in fastest]
-    rows = _optimise_chunk(vehicle, list(track.sections), targets, 1.0, braking, settings)
+    rows = optimise_chunk(vehicle, list(track.sections), targets, 1.0, braking, settings)
     dwell = sum(s.dwell_after_s for s in track.sections)
     dwell_fuel = idle_fuel_rate_kg_s(vehicle) * dwell
-    standing = vehicle.replace(mg_enabled=False) if isinstance(vehicle, HybridVehicle) else vehicle
+    standing = vehicle.fastest_vehicle()
     fast_dwell_fuel = idle_fuel_rate_kg_s(standing) * dwell
     for sec, row in zip(track.sections, rows):
         if row[1] != 0:
@@ -250,9 +240,9 @@ _UNITS = {"fuel_l": "l", "energy_kwh": "kWh", "time_s": "s", "fuel_time_optimal_
 
 
 def _spec_json(vehicle, track, cases, base, settings):
-    from ..solve.api import _to_json
+    from ..solve.journey import to_json
 
-    spec = {"vehicle": json.loads(_to_json(vehicle)), "track": json.loads(_to_json(track)),
+    spec = {"vehicle": json.loads(to_json(vehicle)), "track": json.loads(to_json(track)),
             "paths": list(cases[0]), "cases": [[_plain(c[p]) for p in cases[0]] for c in cases],
             "base": base, "settings": dataclasses.asdict(settings)}
     text = json.dumps(spec, sort_keys=True, default=_plain)
@@ -525,9 +515,9 @@ def sweep(vehicle, track, grid, store="sweep.h5", n_jobs=2, backend="loky", resu
     dask_local : int, optional
         Worker count of a Dask LocalCluster started and stopped here (backend "dask").
     """
-    vehicle, track = _vehicle(vehicle), _track(track)
+    vehicle, track = as_vehicle(vehicle), as_track(track)
     settings = settings or SearchSettings()
-    base = {"reserve": val.number("reserve", reserve, 0.0, 10.0), "optimise_braking": bool(optimise_braking)}
+    base = {"reserve": check_reserve(reserve), "optimise_braking": bool(optimise_braking)}
     cases = expand_cases(grid)
     _check_paths(vehicle, cases)
     # every value validated before any work starts; an error names its case

@@ -8,7 +8,7 @@ small functions. ``tests/test_reference.py`` holds kernel and twin equal (1e-9 r
 output and every record row) on hand-made, targeted and random cases. A change made to one of
 them and not the other fails those tests; make the same change here.
 
-What the twin takes from ``fastrail.packing``: only the *model data* that packing derives from a
+What the twin takes from ``fastrail.kernels.pack``: only the *model data* that packing derives from a
 vehicle by root finding and sampling. Those are the full-load torque table, the same less the
 auxiliaries of eq. (1) (for a hybrid: less the mechanical auxiliaries, after clutch C1), the
 converter's full-load turbine torque table and its two inversion tables, the lock-up turbine speed,
@@ -145,7 +145,7 @@ class UniformTable:
 
     @classmethod
     def from_packed(cls, values, inv_dx):
-        """The packed table ``values`` whose grid step is ``1 / inv_dx`` (see ``fastrail.packing``)."""
+        """The packed table ``values`` whose grid step is ``1 / inv_dx`` (see ``fastrail.kernels.pack``)."""
         return cls(float(inv_dx), tuple(float(v) for v in values))
 
     @property
@@ -534,7 +534,7 @@ class SimpleTraction:
 @dataclass(frozen=True)
 class ElectricTraction(SimpleTraction):
     """The simple vehicle's traction with an electric brake, auxiliaries and a supply
-    (``fastrail.electric``): the wire, a battery, or a diesel generator set.
+    (``fastrail.vehicles.electric``): the wire, a battery, or a diesel generator set.
 
     Traction draws the wheel work / efficiency plus the auxiliaries from the supply. Braking: the
     electric brake takes the braking force up to min(force cap, power cap / v) at the phase's highest
@@ -1067,7 +1067,7 @@ class Train:
 
     @property
     def is_electric(self):
-        """Electric traction (``fastrail.electric``): its record holds the supply and the electric brake."""
+        """Electric traction (``fastrail.vehicles.electric``): its record holds the supply and the electric brake."""
         return isinstance(self.powertrain, ElectricTraction)
 
     @property
@@ -1106,9 +1106,7 @@ def train_model(vehicle):
     if isinstance(vehicle, SimpleVehicle):
         return Train(**common, davis_a_n=vehicle.davis_a_n, davis_b_n_s_m=vehicle.davis_b_n_s_m,
                      davis_c_n_s2_m2=vehicle.davis_c_n_s2_m2, powertrain=SimpleTraction.of(vehicle))
-    from ..vehicles.electric import is_electric
-
-    if is_electric(vehicle):
+    if vehicle.is_electric:
         # the planner's braking deceleration (lowered without a friction brake), Davis resistance
         common["brake_decel_m_s2"] = vehicle.planner_brake_decel_m_s2
         body = vehicle.traction if hasattr(vehicle, "traction") else vehicle
@@ -1664,7 +1662,7 @@ def simulate_reference(vehicle, section, p_va, s_cr, q=1.0, max_steps=None, x=0.
     traction work [J], braking work [J], steps, final position [m], final SOC, energy recuperated
     into the DC links of the whole vehicle [J]); ``record`` maps the names of
     ``fastrail.results.TRAJECTORY_FIELDS`` (and ``HYBRID_FIELDS`` for an active hybrid) to per-step
-    float64 arrays. ``max_steps`` defaults to ``fastrail.packing.max_steps_for(section)``; ``x`` is
+    float64 arrays. ``max_steps`` defaults to ``fastrail.kernels.pack.max_steps_for(section)``; ``x`` is
     the boosting factor of eq. (9) and ``soc0`` the starting SOC (the battery's ``soc_start`` by
     default); a vehicle without an active battery ignores ``x`` and returns ``soc0`` unchanged.
     """

@@ -1,10 +1,10 @@
 """Plain-Python twin of ``fastrail.kernels.dp``: the DP reference written for clarity (slow).
 
-Same discrete problem as :mod:`fastrail.optimal_reference`, stated per stage and per pair of
+Same discrete problem as :mod:`fastrail.studies.optimal_reference`, stated per stage and per pair of
 speed nodes without the kernel's flat arrays, shared rows or reach windows: every pair (j, k) is
 tried, so the twin also checks that the kernel's windows drop no feasible transition. The model
 tables (full-load torque less auxiliaries, converter tables) come from ``pack_vehicle``, like
-``fastrail.reference``; every other number is derived here from the vehicle fields.
+``fastrail.testing.twin``; every other number is derived here from the vehicle fields.
 ``tests/test_dp.py`` holds kernel and twin equal on small grids. Use only with small grids.
 """
 
@@ -85,7 +85,7 @@ def _limit_check(section, i, ds, v_max, de):
 
 
 def build_problem_reference(vehicle, section, grid):
-    """The discrete problem of ``section`` on ``grid`` (see :mod:`fastrail.optimal_reference`)."""
+    """The discrete problem of ``section`` on ``grid`` (see :mod:`fastrail.studies.optimal_reference`)."""
     n_stages = max(1, int(math.ceil(section.length_m / grid.ds_m - 1e-9)))
     ds = section.length_m / n_stages
     de = 2.0 * ds * grid.da_m_s2

@@ -11,11 +11,12 @@ from dataclasses import dataclass, field
 
 from .. import validation as val
 from ..errors import FastrailError
+from .base import VehicleKind
 from .components import GRAVITY_M_S2, RPM, Engine, Gearbox, TorqueConverter
 
 
 @dataclass(frozen=True)
-class HydroMechanicVehicle:
+class HydroMechanicVehicle(VehicleKind):
     """Diesel multiple unit with hydro-mechanic transmission (paper Sec. II-A).
 
     One propulsion unit (engine, converter gearbox, axle gear) per coach; one is simulated and the
@@ -150,7 +151,7 @@ def check_running_gear(v):
 
 
 @dataclass(frozen=True)
-class SimpleVehicle:
+class SimpleVehicle(VehicleKind):
     """Textbook vehicle: force and power caps, constant efficiency, Davis resistance A + B v + C v^2.
 
     Its "fuel" is energy: wheel traction work / efficiency, less ``regen_fraction`` of the braking
@@ -203,6 +204,7 @@ class SimpleVehicle:
         val.number("regen_fraction", self.regen_fraction, 0.0, 1.0)
 
     kind = "simple"
+    cost_is_energy = True
     n_units = 1
 
     @property

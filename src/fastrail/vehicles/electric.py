@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 
 from .. import validation as val
 from ..errors import FastrailError
+from .base import VehicleKind
 from .components import RPM, Battery, Engine
 from .conventional import check_running_gear
 
@@ -40,7 +41,7 @@ def _replace(obj, changes):
 
 
 @dataclass(frozen=True, kw_only=True)
-class ElectricVehicle:
+class ElectricVehicle(VehicleKind):
     """Electric multiple unit on the overhead wire, with regenerative braking.
 
     Traction: force cap and power cap at the wheel, constant ``efficiency`` from the pantograph to
@@ -125,6 +126,9 @@ class ElectricVehicle:
                 f"{self.speed_max_m_s:g} m/s (regen_force_max_n, regen_power_max_w); at least 0.05 m/s^2 is needed")
 
     kind = "electric"
+    cost_is_energy = True
+    is_electric = True
+    can_optimise_braking = True
     n_units = 1
 
     @property
@@ -171,7 +175,7 @@ def genset_max_power_w(engine, n_engines, generator_efficiency):
 
 
 @dataclass(frozen=True, kw_only=True)
-class DieselElectricVehicle:
+class DieselElectricVehicle(VehicleKind):
     """Series hybrid without storage: diesel engines drive generators feeding electric traction motors.
 
     The engine speed is free (no gearbox): at every electrical power asked of the generator set, the
@@ -250,6 +254,7 @@ class DieselElectricVehicle:
                                 f"({self.genset_power_max_w:.0f} W)")
 
     kind = "diesel-electric"
+    is_electric = True
     n_units = 1
     friction_brake = True
     regen_efficiency = 0.0
@@ -284,7 +289,7 @@ class DieselElectricVehicle:
 
 
 @dataclass(frozen=True, kw_only=True)
-class BatteryElectricVehicle:
+class BatteryElectricVehicle(VehicleKind):
     """Battery-electric multiple unit: the electric vehicle ``traction`` fed by ``battery`` alone.
 
     Traction and auxiliaries draw from the battery; the electric brake charges it within its
@@ -325,6 +330,17 @@ class BatteryElectricVehicle:
                 f"auxiliaries' {self.traction.aux_power_w:g} W")
 
     kind = "battery-electric"
+    cost_is_energy = True
+    is_electric = True
+    runs_on_battery = True
+    can_optimise_braking = True
+
+    @property
+    def has_battery(self):
+        return True
+
+    def planning_vehicle(self):
+        return self.as_electric()
     n_units = 1
 
     mass_kg = property(lambda self: self.traction.mass_kg)
@@ -375,16 +391,6 @@ class BatteryElectricVehicle:
 
 
 ELECTRIC_KINDS = ("electric", "diesel-electric", "battery-electric")
-
-
-def is_electric(vehicle):
-    """True for the vehicles of this module (the simple kernel kind with electric traction)."""
-    return getattr(vehicle, "kind", "") in ELECTRIC_KINDS
-
-
-def energy_is_cost(vehicle):
-    """True where a run's cost is energy [J] (simple, electric, battery-electric), not fuel [kg]."""
-    return getattr(vehicle, "kind", "") in ("simple", "electric", "battery-electric")
 
 
 # --- TOML

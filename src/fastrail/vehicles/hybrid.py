@@ -1,6 +1,6 @@
 """The parallel hybrid (paper Sec. III): motor/generator, current converter, clutches, battery.
 
-A :class:`HybridVehicle` is a :class:`~fastrail.vehicle.HydroMechanicVehicle` plus extra mass,
+A :class:`HybridVehicle` is a :class:`~fastrail.vehicles.conventional.HydroMechanicVehicle` plus extra mass,
 an electric motor/generator (M/G) on the drive shaft before the gearbox, a Li-ion battery and the
 split of the constant auxiliaries into a mechanical and an electrical part (eq. 8). Like the rest of
 the powertrain, the M/G and the battery are given per propulsion unit: one unit is simulated.
@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 from .. import validation as val
 from ..errors import FastrailError
+from .base import VehicleKind
 from .components import RPM, Battery, MotorGenerator
 from .conventional import HydroMechanicVehicle
 
@@ -19,7 +20,7 @@ STRATEGY_CODES = {"constant": 0.0, "ecms": 1.0}
 
 
 @dataclass(frozen=True)
-class HybridVehicle:
+class HybridVehicle(VehicleKind):
     """Parallel hybrid: the diesel vehicle + ``extra_mass_kg``, an M/G and a battery per unit.
 
     ``aux_electric_share`` is p_el of eq. (8): that share of P_aux,c is electrical and drawn from
@@ -46,7 +47,7 @@ class HybridVehicle:
     strategy : str
         Energy management in traction: ``"constant"`` -- the M/G takes the share x of the shaft
         power (eq. 9); ``"ecms"`` -- the M/G power minimising fuel rate + s x chemical battery
-        power at every traction phase, s = s0 8^(-x) (see ``fastrail.energy_management``).
+        power at every traction phase, s = s0 8^(-x) (see ``fastrail.solve.energy_management``).
     """
 
     diesel: HydroMechanicVehicle
@@ -79,6 +80,24 @@ class HybridVehicle:
             )
 
     kind = "hybrid"
+
+    @property
+    def hybrid_active(self):
+        return self.mg_enabled
+
+    @property
+    def has_battery(self):
+        return self.mg_enabled
+
+    @property
+    def can_optimise_braking(self):
+        return self.mg_enabled
+
+    def timing_vehicle(self):
+        return self.diesel
+
+    def fastest_vehicle(self):
+        return self.replace(mg_enabled=False)
 
     @property
     def mass_kg(self):

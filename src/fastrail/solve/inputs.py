@@ -1,0 +1,135 @@
+"""Coercion and validation of the API's inputs, once: vehicles and tracks by name or object, search
+settings, worker counts, reserves, the planner's factors, climbability of every subsection."""
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import validation as val
+from ..errors import FastrailError, InfeasibleError
+from ..io.toml import load_track, load_vehicle
+from ..kernels import layout as L
+from ..kernels.pack import pack_vehicle
+from ..track import Track
+from ..vehicles.base import Vehicle
+
+
+@dataclass(frozen=True)
+class SearchSettings:
+    """Tolerances of the searches (defaults documented; all in SI).
+
+    Parameters
+    ----------
+    p_tol : float
+        Width of the final golden-section bracket on p_va [-].
+    time_tol_s : float
+        The bisection on s_cr stops when |time - target| <= this [s] ...
+    s_cr_tol_m : float
+        ... or when its bracket is narrower than this [m].
+    max_iter : int
+        Cap on the iterations of every bisection and golden-section loop.
+    p_floor : float
+        The lowest p_va (and braking factor q) searched [-].
+    q_tol : float
+        Width of the final golden-section bracket on q (Hybrid 2) [-].
+    soc_tol : float
+        The search on x stops when |SOC_end - SOC_start| <= this [-].
+    """
+
+    p_tol: float = 1e-4
+    time_tol_s: float = 1e-3
+    s_cr_tol_m: float = 1e-6
+    max_iter: int = 100
+    p_floor: float = 0.05
+    q_tol: float = 1e-3
+    soc_tol: float = 1e-5
+
+    def __post_init__(self):
+        val.number("settings.p_tol", self.p_tol, 1e-9, 0.1)
+        val.number("settings.q_tol", self.q_tol, 1e-9, 0.1)
+        val.number("settings.soc_tol", self.soc_tol, 1e-12, 1e-3)
+        val.number("settings.time_tol_s", self.time_tol_s, 1e-9, 10.0)
+        val.number("settings.s_cr_tol_m", self.s_cr_tol_m, 1e-12, 100.0)
+        val.integer("settings.max_iter", self.max_iter, 5, 10_000)
+        val.number("settings.p_floor", self.p_floor, 0.001, 0.9)
+
+DEFAULT_SETTINGS = SearchSettings()
+
+def as_vehicle(vehicle):
+    veh = load_vehicle(vehicle) if isinstance(vehicle, (str, bytes)) or hasattr(vehicle, "__fspath__") else vehicle
+    if not isinstance(veh, Vehicle):
+        raise FastrailError(f"vehicle must be a name, a path or a fastrail vehicle, got {type(vehicle).__name__}")
+    return veh
+
+RESERVE_MAX = 10.0  # a reserve of 1000 % is a typo, not a timetable
+
+
+def check_reserve(reserve, name="reserve"):
+    """The running-time reserve as a fraction of the time-optimal running time, in [0, RESERVE_MAX]."""
+    return val.number(name, reserve, 0.0, RESERVE_MAX)
+
+
+def as_track(track):
+    trk = load_track(track) if isinstance(track, (str, bytes)) or hasattr(track, "__fspath__") else track
+    if not isinstance(trk, Track):
+        raise FastrailError(f"track must be a name, a path or a fastrail.Track, got {type(track).__name__}")
+    return trk
+
+def as_settings(settings):
+    if settings is None:
+        return DEFAULT_SETTINGS
+    if not isinstance(settings, SearchSettings):
+        raise FastrailError("settings must be a fastrail.SearchSettings")
+    return settings
+
+def check_n_jobs(n_jobs):
+    if n_jobs == -1:
+        return -1
+    return val.integer("n_jobs", n_jobs, 1, 1024)
+
+def section_label(sec):
+    return f"subsection {sec.index} ({sec.origin} -> {sec.destination})"
+
+def check_climbable(vehicle, section):
+    """Refuse a subsection with an uphill the vehicle cannot start on (names the gradient)."""
+    veh = pack_vehicle(vehicle)
+    vp = veh[0]
+    if vp[L.KIND] == 0:
+        f_start = vp[L.FCAP]
+    else:
+        f_start = min(vp[L.FADH], vp[L.NUNITS] * veh[5][0] * veh[2][0])
+    f_roll = vp[L.R0]
+    steepest = float(section.grade.max())
+    if steepest <= 0.0:
+        return
+    sin_g = steepest / math.sqrt(1.0 + steepest * steepest)
+    if f_start <= f_roll + vehicle.mass_kg * vp[L.GRAV] * sin_g:
+        x = float(section.grade_x_m[int(np.argmax(section.grade))])
+        limit = (f_start - f_roll) / (vehicle.mass_kg * vp[L.GRAV])
+        raise InfeasibleError(
+            f"{section_label(section)}: the uphill of {1000 * steepest:.1f} permille from {x:.0f} m is too "
+            f"steep for the vehicle to start on; gradients must stay below {1000 * limit:.1f} permille"
+        )
+
+def check_p_va(p_va):
+    return val.number("p_va", p_va, 0.0, 1.0, lo_open=True)
+
+def check_x_q(vehicle, x, q):
+    x = val.number("x", x, -1.0, 1.0)
+    q = val.number("q", q, 0.0, 1.0, lo_open=True)
+    if x != 0.0 and not vehicle.hybrid_active:
+        raise FastrailError(f"x = {x:g}: the boosting factor needs a hybrid vehicle; {vehicle.name} has no "
+                            "motor/generator (allowed: x = 0)")
+    return x, q
+
+def validate_journey(vehicle, track):
+    for sec in track.sections:
+        check_climbable(vehicle, sec)
+
+def allocation_name(allocation, windows):
+    if allocation not in ("uniform", "optimal"):
+        raise FastrailError(f"allocation must be 'uniform' or 'optimal', got {allocation!r}")
+    if windows is not None and allocation != "optimal":
+        raise FastrailError("windows (arrival windows at stations) need allocation='optimal'")
+    return allocation

@@ -1,0 +1,146 @@
+"""From subsections to a journey: running-time targets, the optimised sections of a journey (search
+rows checked, SOC balance, battery carried), dwell totals and the JourneyResult."""
+
+import dataclasses
+import json
+
+import numpy as np
+
+from .. import validation as val
+from ..errors import FastrailError, InfeasibleError, SimulationError
+from ..kernels.codes import (
+    SEARCH_INFEASIBLE,
+    SEARCH_OK,
+    SEARCH_SOC_HIGH,
+    SEARCH_SOC_LOW,
+)
+from ..results import JourneyResult
+from .inputs import section_label
+from .energy_management import balance_journey
+from .sections import battery_sections, fastest_rows, idle_fuel_rate_kg_s, search_rows, section_result
+
+
+def dwell_totals(vehicle, track):
+    """(dwell per subsection, fuel, energy, auxiliaries' energy) of the standing at the stops.
+
+    Electric traction stands with its auxiliaries on (a battery-electric's come from the battery:
+    see :func:`battery_sections`, which books them itself).
+    """
+    dwell = tuple(s.dwell_after_s for s in track.sections)
+    rate = idle_fuel_rate_kg_s(vehicle)
+    fuel = rate * sum(dwell)
+    aux = getattr(vehicle, "aux_power_w", 0.0) * sum(dwell) if vehicle.is_electric else 0.0
+    if vehicle.cost_is_energy:
+        energy = aux
+    else:
+        energy = fuel * vehicle.engine.fuel_lhv_j_kg
+    return dwell, fuel, energy, aux
+
+def to_json(obj):
+    def default(o):
+        if isinstance(o, np.ndarray):
+            return o.tolist()
+        raise TypeError(type(o).__name__)
+
+    if dataclasses.is_dataclass(obj):
+        d = {f.name: getattr(obj, f.name) for f in dataclasses.fields(obj)}
+        d = {k: (dataclasses.asdict(v) if dataclasses.is_dataclass(v) else v) for k, v in d.items()}
+        d["kind"] = getattr(obj, "kind", type(obj).__name__)
+        return json.dumps(d, default=default)
+    return "{}"
+
+def make_journey(kind, vehicle, track, sections, settings, standing_vehicle=None, dwell_energy_j=None):
+    dwell, dwell_fuel, dwell_energy, dwell_aux = dwell_totals(standing_vehicle or vehicle, track)
+    if dwell_energy_j is not None:
+        dwell_energy = dwell_energy_j
+    simple = vehicle.cost_is_energy
+    return JourneyResult(
+        kind=kind, vehicle_name=vehicle.name, track_name=track.name, sections=tuple(sections),
+        dwell_s=dwell, dwell_fuel_kg=float(dwell_fuel), dwell_energy_j=float(dwell_energy),
+        fuel_density_kg_l=None if simple else vehicle.fuel_density_kg_l, settings=settings,
+        vehicle_json=to_json(vehicle), track_json=to_json(track), dwell_aux_j=float(dwell_aux),
+    )
+
+def running_time_targets(vehicle, track, reserve=0.10, q=1.0, running_times_s=None):
+    """The running time of every subsection for :func:`optimise` [s]: the time-optimal time x
+    (1 + ``reserve``) -- the diesel's for a hybrid, as in the paper -- or ``running_times_s``."""
+    fastest = fastest_rows(vehicle.timing_vehicle(), track, q)
+    if running_times_s is None:
+        return [t * (1.0 + reserve) for t, _ in fastest]
+    times = val.array("running_times_s", running_times_s, 0.0, 1e7, lo_open=True)
+    if times.size != len(track.sections):
+        raise FastrailError(f"running_times_s needs one time per subsection ({len(track.sections)}), "
+                            f"got {times.size}")
+    for sec, (t_min, _), t in zip(track.sections, fastest, times):
+        if t < t_min:
+            raise InfeasibleError(f"{section_label(sec)}: running_times_s[{sec.index}] = {t:.2f} s is below "
+                                  f"the minimum running time {t_min:.2f} s")
+    return [float(t) for t in times]
+
+def journey_of(vehicle, track, sections, settings_d, optimise_braking, soc_balance, record):
+    """The JourneyResult of optimised sections, with the record of :func:`optimised_sections`."""
+    settings_d = {**settings_d, **hybrid_settings(vehicle, soc_balance, record)}
+    dwell_j = record.get("dwell_energy_j") if vehicle.runs_on_battery else None
+    return make_journey(journey_kind(vehicle, optimise_braking, soc_balance), vehicle, track, sections, settings_d,
+                    dwell_energy_j=dwell_j)
+
+def journey_kind(vehicle, optimise_braking, soc_balance="subsection"):
+    """``fuel-optimised``, ``hybrid-1``/``hybrid-2``, with ``-<strategy>-<balance>`` unless the paper's."""
+    if not vehicle.hybrid_active:
+        return "fuel-optimised"
+    kind = "hybrid-2" if optimise_braking else "hybrid-1"
+    if (vehicle.strategy, soc_balance) != ("constant", "subsection"):
+        kind = f"{kind}-{vehicle.strategy}-{soc_balance}"
+    return kind
+
+def hybrid_settings(vehicle, soc_balance, journey):
+    """The energy-management entries of a journey's settings (none for other vehicles)."""
+    if not vehicle.hybrid_active:
+        return {}
+    out = {"strategy": vehicle.strategy, "soc_balance": soc_balance}
+    if journey is not None:
+        out.update(journey_x=journey["x"], journey_simulations=journey["simulations"])
+    return out
+
+def uniform_targets(vehicle, track, total_time_s, q=1.0):
+    """Running times with one common reserve so that they add up to ``total_time_s`` [s]."""
+    fastest = running_time_targets(vehicle, track, 0.0, q)
+    t_min = sum(fastest)
+    total = val.number("total_time_s", total_time_s, t_min, 1e8)
+    return [t * total / t_min for t in fastest]
+
+def optimised_sections(vehicle, track, targets, n_jobs, q, braking, settings, soc_balance="subsection", rows=None):
+    """The optimised SectionResults for the given running times, a record of the journey (the SOC
+    balance over the journey, or a battery-electric's dwell energy; None otherwise) and the raw search
+    rows (given ``rows`` are used instead of searching); errors name the subsection."""
+    if rows is None:
+        rows = search_rows(vehicle, track, targets, n_jobs, q, braking, settings)
+    items = list(zip(track.sections, targets))
+    journey = balance_journey(vehicle, items, rows, settings) if soc_balance == "journey" else None
+    hybrid = vehicle.hybrid_active
+    plans = []
+    for i, ((sec, target), (_, st, p, s_cr, x, q_opt, t, f, sims)) in enumerate(zip(items, rows)):
+        if st == SEARCH_INFEASIBLE:
+            raise InfeasibleError(f"{section_label(sec)}: running time {target:.2f} s cannot be met")
+        if st == SEARCH_SOC_LOW:
+            raise InfeasibleError(
+                f"{section_label(sec)}: the battery cannot be balanced -- even charging with x = -1 ends "
+                "below the starting SOC (battery.capacity_wh, its limits or the SOC window are too small)")
+        if st == SEARCH_SOC_HIGH:
+            raise InfeasibleError(
+                f"{section_label(sec)}: the battery cannot be balanced -- even pure M/G drive (x = 1) ends "
+                "above the starting SOC")
+        if st != SEARCH_OK:
+            raise SimulationError(f"{section_label(sec)}: the search failed (status {st})")
+        soc0 = None
+        if journey is not None:
+            x, soc0 = journey["x"], journey["soc_starts"][i]
+        if not hybrid:
+            x = 0.0  # Hybrid 2's search balances a battery that is not there (its x is a placeholder)
+        plans.append((sec, p, s_cr, q_opt, target, sims, x, soc0))
+    if vehicle.runs_on_battery:
+        sections, dwell_j = battery_sections(vehicle, [plan[:6] for plan in plans])
+        return sections, {"dwell_energy_j": dwell_j}, rows
+    sections = [section_result(vehicle, sec, p, s_cr, q_opt, target, simulations=sims, x=x, soc0=soc0)
+                for sec, p, s_cr, q_opt, target, sims, x, soc0 in plans]
+    return sections, journey, rows

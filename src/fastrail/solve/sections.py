@@ -1,0 +1,197 @@
+"""One subsection at a time: a recorded run wrapped as a SectionResult, the time-optimal rows, the
+worker that optimises a chunk of subsections and the parallel map over chunks."""
+
+
+import numpy as np
+
+from ..errors import InfeasibleError, SimulationError
+from ..kernels import layout as L
+from ..kernels.codes import (
+    OK,
+    STALL,
+    STATUS_NAMES,
+    STEP_CAP,
+)
+from ..kernels.pack import max_steps_for, pack_section, pack_vehicle
+from ..kernels.search import optimise_braking, optimise_section
+from ..kernels.section import NO_COAST, run, simulate
+from ..results import SectionResult, Trajectory
+from ..vehicles import electric as el
+from .inputs import section_label
+
+
+def simulation_failed(sec, status, what):
+    """A run that did not arrive: too weak a vehicle is the user's input, an overrun our bug."""
+    if status in (STALL, STEP_CAP):
+        raise InfeasibleError(
+            f"{section_label(sec)}: {what}: {STATUS_NAMES[status]} -- the vehicle does not reach the station "
+            f"within {max_steps_for(sec)} s (a mean speed below 0.25 m/s): traction barely above resistance "
+            "and gradient, or speed limits too low for it")
+    raise SimulationError(f"{section_label(sec)}: {what}: {STATUS_NAMES[status]}")
+
+def idle_fuel_rate_kg_s(vehicle):
+    """Fuel flow of the whole vehicle standing with the engines idling [kg/s] (0 for simple).
+
+    A hybrid stands SOC-neutral: the idling engine drives the M/G to feed the electrical
+    auxiliaries too (mode 4 at standstill), so the dwell leaves every subsection's balance alone.
+    """
+    if vehicle.cost_is_energy:
+        return 0.0
+    packed = pack_vehicle(vehicle)
+    vp = packed[0]
+    if isinstance(vehicle, el.DieselElectricVehicle):
+        # the generator set feeding the electrical auxiliaries (idle without them)
+        return float(np.interp(vehicle.aux_power_w, np.arange(packed[3].size) / vp[L.DE_INV_DX], packed[3]))
+    w = vp[L.W_IDLE]
+    p_shaft = vp[L.PAUX]
+    if vp[L.HYB] == 1.0:
+        from ..kernels.powertrain import mg_for_battery
+
+        p_mg = mg_for_battery(0.0, w, vp[L.P_AUX_EL], vp[L.MG_KCU], vp[L.MG_KFE], vp[L.MG_P0], vp[L.CONV_ETA])
+        p_shaft += -p_mg / (vp[L.C1_ETA] * vp[L.C2_ETA])
+    p_e = p_shaft / (1.0 - vp[L.PM])
+    return vehicle.n_units * vp[L.FUEL_K] * (p_e + (vp[L.FRIC0] + vp[L.FRIC1] * w) * w)
+
+def record_run(veh, psec, section, p_va, s_cr, q, x, soc0, electric=False, battery=False):
+    n = max_steps_for(section)
+    rec = np.zeros((L.NREC, n))
+    st, t, fuel, wt, wb, k, s_end, soc_end, e_rec = simulate(veh, psec, section.length_m, p_va, s_cr, q, x, soc0,
+                                                              n, rec)
+    if st != OK:
+        simulation_failed(section, st, f"the run at p_va={p_va:g}, s_cr={min(s_cr, section.length_m):g} m")
+    traj = Trajectory.from_record(rec, k, t, s_end, hybrid=veh[0][L.HYB] == 1.0, electric=electric, battery=battery)
+    return t, fuel, wt, wb, traj, soc_end, e_rec
+
+
+def section_result(vehicle, section, p_va, s_cr, q, target, simulations=1, x=0.0, soc0=None):
+    veh = pack_vehicle(vehicle)
+    psec = pack_section(section)
+    battery = vehicle.has_battery
+    if soc0 is None:
+        soc0 = vehicle.battery.soc_start if battery else float("nan")
+    electric = vehicle.is_electric
+    bev = vehicle.runs_on_battery
+    t, cost, wt, wb, traj, soc_end, e_rec = record_run(veh, psec, section, p_va, s_cr, q, x,
+                                                    soc0 if battery else 0.5, electric=electric, battery=bev)
+    simple = vehicle.cost_is_energy
+    fuel_kg = 0.0 if simple else cost
+    energy_j = cost if simple else cost * vehicle.engine.fuel_lhv_j_kg
+    extra = {}
+    if electric:
+        traction = vehicle.traction if bev else vehicle
+        extra = dict(traction_energy_j=float(wt / traction.efficiency), aux_energy_j=float(traction.aux_power_w * t),
+                     electric_brake_work_j=float(np.sum(traj.electric_brake_force_n * traj.ds_m)))
+    return SectionResult(
+        index=section.index, origin=section.origin, destination=section.destination,
+        p_va=float(p_va), s_cr_m=float(min(s_cr, section.length_m)), time_s=float(t),
+        target_time_s=float("nan") if target is None else float(target),
+        distance_m=float(traj.s_end_m), fuel_kg=float(fuel_kg), energy_j=float(energy_j),
+        traction_work_j=float(wt), braking_work_j=float(wb),
+        fuel_density_kg_l=None if simple else vehicle.fuel_density_kg_l, trajectory=traj,
+        x=float(x), q=float(q), soc_start=float(soc0),
+        soc_end=float(soc_end) if battery else float("nan"),
+        recuperated_j=float(e_rec), simulations=int(simulations), **extra,
+    )
+
+def battery_sections(vehicle, rows):
+    """A battery-electric journey's sections and dwell energy [J] from per-subsection plans ``rows`` =
+    (section, p_va, s_cr, q, target, simulations): the SOC carried from run to run and through the dwell (the auxiliaries
+    draw on the battery while standing), reset to ``battery.soc_start`` at each terminus (charged
+    there: the start of the forth and of the back journey). InfeasibleError where the SOC reaches
+    its floor, naming the subsection and the position."""
+    from ..kernels.powertrain import battery_current
+
+    bat = vehicle.battery
+    aux = vehicle.aux_power_w
+    soc = bat.soc_start
+    sections = []
+    dwell_j = 0.0
+    prev_dir = None
+    for sec, p, s_cr, q, target, sims in rows:
+        if sec.direction != prev_dir:
+            soc = bat.soc_start  # charged at the terminus
+        prev_dir = sec.direction
+        res = section_result(vehicle, sec, p, s_cr, q, target, simulations=sims, soc0=soc)
+        tr = res.trajectory
+        low = np.nonzero(np.append(tr.soc, res.soc_end) < bat.soc_min - 1e-12)[0]
+        if low.size:
+            k = int(low[0])
+            x = float(tr.s_m[k]) if k < len(tr) else float(tr.s_end_m)
+            raise InfeasibleError(
+                f"{section_label(sec)}: the battery reaches its SOC floor {bat.soc_min:g} at {x:.0f} m from "
+                f"{sec.origin} ({tr.t_s[min(k, len(tr) - 1)]:.0f} s into the run; the run started at SOC "
+                f"{res.soc_start:.3f}): the journey cannot be completed on the battery")
+        sections.append(res)
+        soc = res.soc_end
+        if sec.dwell_after_s > 0.0:
+            u0 = bat.ocv(soc)
+            i = battery_current(aux, u0, bat.resistance_ohm)
+            soc -= i * sec.dwell_after_s / bat.capacity_as
+            dwell_j += u0 * i * sec.dwell_after_s
+            if soc < bat.soc_min:
+                raise InfeasibleError(f"{section_label(sec)}: the battery reaches its SOC floor {bat.soc_min:g} "
+                                      f"standing at {sec.destination}")
+    return sections, dwell_j
+
+
+def fastest_rows(vehicle, track, q=1.0):
+    """(running time [s], fuel [kg]) of every subsection's time-optimal run, without records.
+
+    A hybrid's time-optimal run is purely diesel-driven.
+    """
+    run_as = vehicle.fastest_vehicle()
+    veh = pack_vehicle(run_as)
+    rows = []
+    for sec in track.sections:
+        st, t, f = run(veh, pack_section(sec), sec.length_m, 1.0, NO_COAST, q, 0.0, 0.5, max_steps_for(sec))[:3]
+        if st != OK:
+            simulation_failed(sec, st, "the time-optimal run")
+        rows.append((t, f))
+    return rows
+
+def optimise_chunk(vehicle, sections, targets, q, braking, settings):
+    """Worker: optimise some subsections.
+
+    Returns per subsection (index, status, p_va, s_cr, x, q, time, fuel, simulations).
+    """
+    veh = pack_vehicle(vehicle)
+    hybrid = vehicle.hybrid_active
+    soc0 = vehicle.battery.soc_start if hybrid else 0.5
+    s = settings
+    out = []
+    for sec, target in zip(sections, targets):
+        psec, ms = pack_section(sec), max_steps_for(sec)
+        if braking:
+            st, q_opt, p, s_cr, x, t, f, _, _, sims = optimise_braking(
+                veh, psec, sec.length_m, target, soc0, ms, s.p_floor, s.p_tol, s.q_tol, s.time_tol_s,
+                s.s_cr_tol_m, s.max_iter, s.soc_tol)
+        else:
+            q_opt = q
+            st, p, s_cr, x, t, f, _, _, sims, _ = optimise_section(
+                veh, psec, sec.length_m, q, target, soc0, hybrid, ms, s.p_floor, 1.0, s.p_tol, s.time_tol_s,
+                s.s_cr_tol_m, s.max_iter, s.soc_tol)
+        out.append((sec.index, int(st), float(p), float(s_cr), float(x), float(q_opt), float(t), float(f),
+                    int(sims)))
+    return out
+
+def run_parallel(fn, items, n_jobs, *args):
+    """Run ``fn(chunk, *args)`` over interleaved chunks of ``items``; results in item order."""
+    from joblib import Parallel, delayed
+
+    jobs = len(items) if n_jobs == -1 else min(n_jobs, len(items))
+    jobs = max(jobs, 1)
+    chunks = [items[i::jobs] for i in range(jobs)]
+    if jobs == 1:
+        parts = [fn(chunks[0], *args)]
+    else:
+        parts = Parallel(n_jobs=jobs, backend="loky")(delayed(fn)(c, *args) for c in chunks)
+    merged = [r for part in parts for r in part]
+    return sorted(merged, key=lambda r: r[0])
+
+def optimise_items(chunk, vehicle, q, braking, settings):
+    return optimise_chunk(vehicle, [c[0] for c in chunk], [c[1] for c in chunk], q, braking, settings)
+
+def search_rows(vehicle, track, targets, n_jobs, q, braking, settings):
+    """Raw search rows (index, status, p_va, s_cr, x, q, time, fuel, simulations) per subsection."""
+    items = list(zip(track.sections, targets))
+    return run_parallel(optimise_items, items, n_jobs, vehicle.planning_vehicle(), q, braking, settings)
