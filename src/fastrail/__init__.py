@@ -17,6 +17,7 @@ from .results import JourneyResult, SectionResult, Trajectory, read_hdf5
 from .sweep import SweepResult, read_sweep, sweep
 from .track import Track, load_track
 from .compare import Comparison, compare
+from .tractive_effort import TractiveEffortVehicle
 from .vehicle import Engine, Gearbox, HydroMechanicVehicle, SimpleVehicle, TorqueConverter, load_vehicle
 
 __version__ = "0.1.0"
@@ -26,6 +27,6 @@ __all__ = [
     "Engine", "FastrailError", "Gearbox", "HybridVehicle", "HydroMechanicVehicle", "TimeAllocation",
     "allocate_time", "compare",
     "InfeasibleError", "JourneyResult", "MotorGenerator", "SearchSettings", "SectionResult", "SimpleVehicle",
-    "SimulationError", "SweepResult", "TorqueConverter", "Track", "Trajectory", "evaluate_section",
+    "SimulationError", "SweepResult", "TorqueConverter", "Track", "TractiveEffortVehicle", "Trajectory", "evaluate_section",
     "format_gaps", "load_track", "load_vehicle", "optimal_reference", "optimality_gaps", "optimise", "read_hdf5", "read_sweep", "sweep", "time_optimal",
 ]

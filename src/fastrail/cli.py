@@ -60,6 +60,10 @@ def _cmd_optimise(args):
     if args.out:
         opt.to_hdf5(args.out)
         print(f"fuel-optimised journey written to {args.out}")
+    if args.csv:
+        opt.to_csv(args.csv, step_s=args.step_s, step_m=args.step_m)
+        step = f"{args.step_m:g} m" if args.step_m is not None else f"{args.step_s or 1.0:g} s"
+        print(f"fuel-optimised trajectory written to {args.csv} (every {step})")
     if args.json:
         with open(args.json, "w") as fh:
             json.dump({"time-optimal": fastest.summary(), "fuel-optimised": opt.summary(),
@@ -208,6 +212,16 @@ def _jobs(text):
     return n
 
 
+def _step(text):
+    try:
+        x = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"takes a number > 0, got {text!r}") from None
+    if not (x > 0.0 and x < float("inf")):
+        raise argparse.ArgumentTypeError(f"takes a number > 0, got {x:g}")
+    return x
+
+
 def _reserve(text):
     try:
         x = float(text)
@@ -226,12 +240,19 @@ def build_parser():
     sub = p.add_subparsers(dest="command", required=True)
     o = sub.add_parser("optimise", help="time-optimal and fuel-optimised journey on a line",
                        description="Time-optimal and fuel-optimised journey; prints a table shaped like Table I.")
-    o.add_argument("--vehicle", default="vt642", help="built-in name or TOML path (default vt642)")
-    o.add_argument("--track", default="maintalbahn", help="built-in name or TOML path (default maintalbahn)")
+    o.add_argument("--vehicle", default="vt642", help="built-in name, TOML path, or railtoolkit (.yaml) / OSRD (.json) "
+                   "rolling stock (default vt642)")
+    o.add_argument("--track", default="maintalbahn", help="built-in name, TOML path, or railtoolkit path (.yaml) / "
+                   "TTOBench track (.json) (default maintalbahn)")
     o.add_argument("--reserve", type=_reserve, default=0.10, help="running-time reserve per subsection (default 0.10)")
     o.add_argument("--jobs", type=_jobs, default=2, help="parallel workers (default 2)")
     o.add_argument("--out", help="write the fuel-optimised journey to this HDF5 file")
     o.add_argument("--json", help="write a JSON summary to this file")
+    o.add_argument("--csv", metavar="PATH", help="write the fuel-optimised trajectory as CSV to this file")
+    step = o.add_mutually_exclusive_group()
+    step.add_argument("--step-s", type=_step, default=None, metavar="S",
+                      help="CSV: one row every S seconds (default 1)")
+    step.add_argument("--step-m", type=_step, default=None, metavar="M", help="CSV: one row every M metres instead")
     o.add_argument("--allocation", choices=("uniform", "optimal"), default="uniform",
                    help="uniform: the same reserve on every subsection (the paper); optimal: the total running "
                         "time distributed for minimum fuel")

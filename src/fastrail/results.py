@@ -339,6 +339,42 @@ class SectionResult:
         """Braking work at the wheel the electric brake did not take [kWh] (all of it without one)."""
         return (self.braking_work_j - self.electric_brake_work_j) / J_PER_KWH
 
+    def to_frame(self, step_s=None, step_m=None):
+        """The trajectory as a pandas DataFrame, units in the column names (``time_s``,
+        ``position_m``, ``speed_m_s``, ...): one row per step, or resampled like :meth:`to_csv`.
+        Needs pandas (``pip install "fastrail[formats]"``).
+
+        Parameters
+        ----------
+        step_s : float, optional
+            Resample every ``step_s`` of time [s].
+        step_m : float, optional
+            Resample every ``step_m`` of distance [m].
+        """
+        from .io import tabular
+
+        return tabular.to_frame(tabular.section_columns(self, step_s, step_m))
+
+    def to_csv(self, path, step_s=None, step_m=None):
+        """Write the trajectory as CSV resampled on time (default every 1 s) or distance: time,
+        position and speed interpolated linearly, per-step values (forces, gear, regime, ...) those
+        of the step each sample falls in (``fastrail.io.tabular``). Needs no pandas.
+
+        Parameters
+        ----------
+        path : str or path
+            The CSV file to write (its folder must exist).
+        step_s : float, optional
+            Sample every ``step_s`` of time (default 1 s when ``step_m`` is not given) [s].
+        step_m : float, optional
+            Sample every ``step_m`` of distance instead [m].
+        """
+        from .io import tabular
+
+        if step_s is None and step_m is None:
+            step_s = 1.0
+        tabular.write_csv(tabular.section_columns(self, step_s, step_m), path)
+
 
 @dataclass(frozen=True, eq=False)
 class JourneyResult:
@@ -476,6 +512,42 @@ class JourneyResult:
                 for s in self.sections
             ],
         }
+
+    def to_frame(self, step_s=None, step_m=None):
+        """Every section's trajectory as one pandas DataFrame (column ``section``; ``journey_time_s``
+        counts the dwell), units in the column names: one row per step, or resampled like
+        :meth:`to_csv`. Needs pandas (``pip install "fastrail[formats]"``).
+
+        Parameters
+        ----------
+        step_s : float, optional
+            Resample every ``step_s`` of time [s].
+        step_m : float, optional
+            Resample every ``step_m`` of distance [m].
+        """
+        from .io import tabular
+
+        return tabular.to_frame(tabular.journey_columns(self, step_s, step_m))
+
+    def to_csv(self, path, step_s=None, step_m=None):
+        """Write every section's trajectory as CSV, resampled per section on time (default every
+        1 s) or distance (``SectionResult.to_csv``), with the columns ``section``,
+        ``journey_time_s`` and ``journey_position_m``. Needs no pandas.
+
+        Parameters
+        ----------
+        path : str or path
+            The CSV file to write (its folder must exist).
+        step_s : float, optional
+            Sample every ``step_s`` of time (default 1 s when ``step_m`` is not given) [s].
+        step_m : float, optional
+            Sample every ``step_m`` of distance instead [m].
+        """
+        from .io import tabular
+
+        if step_s is None and step_m is None:
+            step_s = 1.0
+        tabular.write_csv(tabular.journey_columns(self, step_s, step_m), path)
 
     def to_hdf5(self, path):
         """Write the journey (totals, settings, vehicle, line, every trajectory) to ``path``.

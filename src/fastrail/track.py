@@ -297,8 +297,9 @@ def load_track(name_or_path):
     Parameters
     ----------
     name_or_path : str, path or Track
-        A built-in name (``"maintalbahn"``), a path to a line TOML file, or a Track (returned as
-        it is).
+        A built-in name (``"maintalbahn"``), a path to a line TOML file, a railtoolkit
+        running-path (``.yaml``) or TTOBench track (``.json``) file (``fastrail.io``), or a Track
+        (returned as it is).
 
     Returns
     -------
@@ -307,6 +308,10 @@ def load_track(name_or_path):
     if isinstance(name_or_path, Track):
         return name_or_path
     path = Path(str(name_or_path))
+    if path.suffix.lower() in (".yaml", ".yml", ".json"):
+        from .io import read_track_file  # railtoolkit running path / TTOBench track
+
+        return read_track_file(path)
     if not path.suffix:
         if str(name_or_path) not in builtin_tracks():
             raise FastrailError(

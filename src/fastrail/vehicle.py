@@ -429,17 +429,22 @@ def load_vehicle(name_or_path):
     Parameters
     ----------
     name_or_path : str or path
-        A built-in name (``"vt642"``, ``"vt642-hybrid"``), a path to a vehicle TOML file, or a
-        vehicle object (returned as it is).
+        A built-in name (``"vt642"``, ``"vt642-hybrid"``), a path to a vehicle TOML file, a
+        railtoolkit rolling-stock (``.yaml``) or OSRD rolling-stock (``.json``) file
+        (``fastrail.io``), or a vehicle object (returned as it is).
 
     Returns
     -------
     HydroMechanicVehicle, HybridVehicle or SimpleVehicle
     """
     if isinstance(name_or_path, (HydroMechanicVehicle, SimpleVehicle)) or getattr(name_or_path, "kind", "") in (
-            "hybrid", "electric", "diesel-electric", "battery-electric"):
+            "hybrid", "electric", "diesel-electric", "battery-electric", "tractive-effort"):
         return name_or_path
     path = Path(str(name_or_path))
+    if path.suffix.lower() in (".yaml", ".yml", ".json"):
+        from .io import read_vehicle_file  # railtoolkit / OSRD rolling stock
+
+        return read_vehicle_file(path)
     if not path.suffix:
         path = _DATA / f"{name_or_path}.toml"
         if not path.exists() or str(name_or_path) not in builtin_vehicles():

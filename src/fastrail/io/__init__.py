@@ -1,0 +1,98 @@
+"""Readers and writers of other tools' formats.
+
+Vehicles: railtoolkit rolling stock (YAML, as TrainRuns.jl reads it) and OSRD railjson rolling
+stock (JSON), both as :class:`fastrail.TractiveEffortVehicle`. Lines: railtoolkit running paths
+(YAML) and TTOBench tracks (JSON), as :class:`fastrail.Track`. :func:`read_vehicle_file` and
+:func:`read_track_file` tell the formats apart by their content (``fastrail.load_vehicle`` and
+``fastrail.load_track`` call them for ``.yaml``, ``.yml`` and ``.json`` paths). Results go out as
+CSV or pandas data frames (``JourneyResult.to_csv`` / ``to_frame``). YAML needs PyYAML and data
+frames need pandas: ``pip install "fastrail[formats]"``.
+"""
+
+from ._common import load_document
+from .osrd import read_osrd_rolling_stock
+from .railtoolkit import read_railtoolkit_path, read_railtoolkit_train
+from .ttobench import read_ttobench_track
+
+__all__ = ["read_osrd_rolling_stock", "read_railtoolkit_path", "read_railtoolkit_train", "read_track_file",
+           "read_ttobench_track", "read_vehicle_file"]
+
+
+def _kind(doc):
+    from .railtoolkit import ROLLING_STOCK_SCHEMA, RUNNING_PATH_SCHEMA
+
+    if not isinstance(doc, dict):
+        return None
+    schema = doc.get("schema")
+    if schema == ROLLING_STOCK_SCHEMA:
+        return "railtoolkit-train"
+    if schema == RUNNING_PATH_SCHEMA:
+        return "railtoolkit-path"
+    if "effort_curves" in doc or "railjson_version" in doc:
+        return "osrd"
+    if "speed limits" in doc or ("metadata" in doc and ("stops" in doc or "length" in doc)):
+        return "ttobench"
+    return None
+
+
+_WHAT = {"railtoolkit-train": "a railtoolkit rolling-stock file", "railtoolkit-path": "a railtoolkit running path",
+         "osrd": "an OSRD rolling stock", "ttobench": "a TTOBench track"}
+
+
+def read_vehicle_file(path):
+    """A vehicle from a railtoolkit rolling-stock (YAML) or OSRD rolling-stock (JSON) file, told apart
+    by the content.
+
+    Parameters
+    ----------
+    path : str or path
+        The file.
+
+    Returns
+    -------
+    TractiveEffortVehicle
+    """
+    from .osrd import osrd_rolling_stock_from_dict
+    from .railtoolkit import railtoolkit_train_from_dict
+    from ..errors import FastrailError
+
+    doc = load_document(path)
+    kind = _kind(doc)
+    if kind == "railtoolkit-train":
+        return railtoolkit_train_from_dict(doc, str(path))
+    if kind == "osrd":
+        return osrd_rolling_stock_from_dict(doc, str(path))
+    if kind is not None:
+        raise FastrailError(f"{path} is {_WHAT[kind]}, not a vehicle: read it with load_track")
+    raise FastrailError(f"{path} is not a vehicle file fastrail reads: expected railtoolkit rolling stock (schema: "
+                        "https://railtoolkit.org/schema/rolling-stock.json) or OSRD rolling stock (effort_curves)")
+
+
+def read_track_file(path):
+    """A line from a railtoolkit running-path (YAML) or TTOBench track (JSON) file, told apart by
+    the content.
+
+    Parameters
+    ----------
+    path : str or path
+        The file.
+
+    Returns
+    -------
+    Track
+    """
+    from .railtoolkit import railtoolkit_path_from_dict
+    from .ttobench import ttobench_track_from_dict
+    from ..errors import FastrailError
+
+    doc = load_document(path)
+    kind = _kind(doc)
+    if kind == "railtoolkit-path":
+        return railtoolkit_path_from_dict(doc, str(path))
+    if kind == "ttobench":
+        return ttobench_track_from_dict(doc, str(path))
+    if kind is not None:
+        raise FastrailError(f"{path} is {_WHAT[kind]}, not a line: read it with load_vehicle")
+    raise FastrailError(f"{path} is not a line file fastrail reads: expected a railtoolkit running path (schema: "
+                        "https://railtoolkit.org/schema/running-path.json) or a TTOBench track (metadata, stops, "
+                        "speed limits)")
