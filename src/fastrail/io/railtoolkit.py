@@ -39,6 +39,7 @@ also stops at every point of interest (named by its label).
 """
 
 from collections import Counter
+from fractions import Fraction
 
 from ..errors import FastrailError
 from ..resistance import Composite, Sauthoff, Strahl, Wende
@@ -163,7 +164,7 @@ def railtoolkit_train_from_dict(doc, where="rolling stock", train_id=None):
     def mass_t(key, v, name, lo_open=False, default=0.0):
         if name not in v:
             return default
-        return d.number(v[name], f"{key}.{name}", "t", 0.0, 1e5, lo_open=lo_open)
+        return d.number(v[name], f"{key}.{name}", "t", 0.0, 1000.0, lo_open=lo_open)  # one vehicle
 
     m_full = m_empty = 0.0
     v_limit = None
@@ -201,12 +202,12 @@ def railtoolkit_train_from_dict(doc, where="rolling stock", train_id=None):
     rot_mass = rot(lkey, loco, 1.09) * m_loco
     parts = [(wende, m_loco)]
     if cars:
-        f0 = f1 = f2 = 0.0
+        f0 = f1 = f2 = Fraction(0)  # exact sums: the mean of equal values is that value
         n_cars = m_cars = 0
         for key, v, n in cars:
-            f0 += coeff(key, v, "base_resistance") * n
-            f1 += coeff(key, v, "rolling_resistance") * n
-            f2 += coeff(key, v, "air_resistance") * n
+            f0 += Fraction(coeff(key, v, "base_resistance")) * n
+            f1 += Fraction(coeff(key, v, "rolling_resistance")) * n
+            f2 += Fraction(coeff(key, v, "air_resistance")) * n
             if not passenger and "rolling_resistance" in v:
                 raise d.fail(f"{key}.rolling_resistance", "a freight train's wagons follow Strahl's formula, which "
                                                           "has no rolling term [permille]")
@@ -214,7 +215,7 @@ def railtoolkit_train_from_dict(doc, where="rolling stock", train_id=None):
             mass = mass_t(key, v, "mass", lo_open=True)
             m_cars += (mass + mass_t(key, v, "load_limit")) * n * 1000.0
             rot_mass += rot(key, v, 1.06) * mass * n * 1000.0
-        f0, f1, f2 = f0 / n_cars, f1 / n_cars, f2 / n_cars
+        f0, f1, f2 = (float(f / n_cars) for f in (f0, f1, f2))
         parts.append((Sauthoff(f0, f1, f2) if passenger else Strahl(f0, f2), m_cars))
     resistance = wende if len(parts) == 1 and m_full == m_loco else Composite(tuple(parts))
 
