@@ -18,6 +18,7 @@ from .sweep import SweepResult, read_sweep, sweep
 from .track import Track, load_track
 from .compare import Comparison, compare
 from .tractive_effort import TractiveEffortVehicle
+from . import io  # readers of other tools' formats, CSV and data-frame writers
 from .vehicle import Engine, Gearbox, HydroMechanicVehicle, SimpleVehicle, TorqueConverter, load_vehicle
 
 __version__ = "0.1.0"
