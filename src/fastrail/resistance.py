@@ -37,11 +37,12 @@ def _mass(mass_kg):
     return val.number("mass_kg", mass_kg, 0.0, 1e9, lo_open=True)
 
 
-def _quadratic(k0, k1, k2, dv):
-    """Coefficients of k0 + k1 v / v00 + k2 ((v + dv) / v00)^2, per unit factor."""
-    return (k0 + k2 * (dv / V00_M_S) ** 2,
-            k1 / V00_M_S + 2.0 * k2 * dv / V00_M_S ** 2,
-            k2 / V00_M_S ** 2)
+def _per_weight(mass_kg, k0, k1, k2, dv):
+    """Davis coefficients of m g (k0 + k1 v / v00 + k2 ((v + dv) / v00)^2) / 1000, k in permille."""
+    w = _mass(mass_kg) * G_N_KG / 1000.0
+    return (w * (k0 + k2 * (dv / V00_M_S) ** 2),
+            w * (k1 / V00_M_S + 2.0 * k2 * dv / V00_M_S ** 2),
+            w * k2 / V00_M_S ** 2)
 
 
 @dataclass(frozen=True)
@@ -119,9 +120,7 @@ class Strahl:
         mass_kg : float
             Mass the law acts on [kg].
         """
-        w = _mass(mass_kg) * G_N_KG / 1000.0
-        a, b, c = _quadratic(self.f0_permille, 0.0, self.f2_permille, self.delta_v_air_m_s)
-        return (w * a, w * b, w * c)
+        return _per_weight(mass_kg, self.f0_permille, 0.0, self.f2_permille, self.delta_v_air_m_s)
 
 
 @dataclass(frozen=True)
@@ -161,9 +160,7 @@ class Sauthoff:
         mass_kg : float
             Mass the law acts on [kg].
         """
-        w = _mass(mass_kg) * G_N_KG / 1000.0
-        a, b, c = _quadratic(self.f0_permille, self.f1_permille, self.f2_permille, self.delta_v_air_m_s)
-        return (w * a, w * b, w * c)
+        return _per_weight(mass_kg, self.f0_permille, self.f1_permille, self.f2_permille, self.delta_v_air_m_s)
 
 
 @dataclass(frozen=True)
@@ -211,11 +208,9 @@ class Wende:
         mass_kg : float
             Mass of the traction unit, m_td + m_tc [kg].
         """
-        w = _mass(mass_kg) * G_N_KG / 1000.0
         share = self.traction_mass_share
         base = share * self.base_resistance_permille + (1.0 - share) * self.rolling_resistance_permille
-        a, b, c = _quadratic(base, 0.0, self.air_resistance_permille, self.delta_v_air_m_s)
-        return (w * a, w * b, w * c)
+        return _per_weight(mass_kg, base, 0.0, self.air_resistance_permille, self.delta_v_air_m_s)
 
 
 LAWS = (Davis, Strahl, Sauthoff, Wende)

@@ -353,7 +353,7 @@ class SectionResult:
         """
         from .io import tabular
 
-        return tabular.to_frame(tabular.section_columns(self, step_s, step_m))
+        return tabular.result_to_frame(self, step_s, step_m)
 
     def to_csv(self, path, step_s=None, step_m=None):
         """Write the trajectory as CSV resampled on time (default every 1 s) or distance: time,
@@ -371,9 +371,7 @@ class SectionResult:
         """
         from .io import tabular
 
-        if step_s is None and step_m is None:
-            step_s = 1.0
-        tabular.write_csv(tabular.section_columns(self, step_s, step_m), path)
+        tabular.result_to_csv(self, path, step_s, step_m)
 
 
 @dataclass(frozen=True, eq=False)
@@ -527,7 +525,7 @@ class JourneyResult:
         """
         from .io import tabular
 
-        return tabular.to_frame(tabular.journey_columns(self, step_s, step_m))
+        return tabular.result_to_frame(self, step_s, step_m)
 
     def to_csv(self, path, step_s=None, step_m=None):
         """Write every section's trajectory as CSV, resampled per section on time (default every
@@ -545,9 +543,7 @@ class JourneyResult:
         """
         from .io import tabular
 
-        if step_s is None and step_m is None:
-            step_s = 1.0
-        tabular.write_csv(tabular.journey_columns(self, step_s, step_m), path)
+        tabular.result_to_csv(self, path, step_s, step_m)
 
     def to_hdf5(self, path):
         """Write the journey (totals, settings, vehicle, line, every trajectory) to ``path``.

@@ -52,20 +52,7 @@ def read_vehicle_file(path):
     -------
     TractiveEffortVehicle
     """
-    from .osrd import osrd_rolling_stock_from_dict
-    from .railtoolkit import railtoolkit_train_from_dict
-    from ..errors import FastrailError
-
-    doc = load_document(path)
-    kind = _kind(doc)
-    if kind == "railtoolkit-train":
-        return railtoolkit_train_from_dict(doc, str(path))
-    if kind == "osrd":
-        return osrd_rolling_stock_from_dict(doc, str(path))
-    if kind is not None:
-        raise FastrailError(f"{path} is {_WHAT[kind]}, not a vehicle: read it with load_track")
-    raise FastrailError(f"{path} is not a vehicle file fastrail reads: expected railtoolkit rolling stock (schema: "
-                        "https://railtoolkit.org/schema/rolling-stock.json) or OSRD rolling stock (effort_curves)")
+    return _read(path, "vehicle")
 
 
 def read_track_file(path):
@@ -81,18 +68,28 @@ def read_track_file(path):
     -------
     Track
     """
-    from .railtoolkit import railtoolkit_path_from_dict
-    from .ttobench import ttobench_track_from_dict
-    from ..errors import FastrailError
+    return _read(path, "line")
 
+
+def _read(path, wanted):
+    from ..errors import FastrailError
+    from .osrd import osrd_rolling_stock_from_dict
+    from .railtoolkit import railtoolkit_path_from_dict, railtoolkit_train_from_dict
+    from .ttobench import ttobench_track_from_dict
+
+    readers = {"vehicle": {"railtoolkit-train": railtoolkit_train_from_dict, "osrd": osrd_rolling_stock_from_dict},
+               "line": {"railtoolkit-path": railtoolkit_path_from_dict, "ttobench": ttobench_track_from_dict}}
     doc = load_document(path)
     kind = _kind(doc)
-    if kind == "railtoolkit-path":
-        return railtoolkit_path_from_dict(doc, str(path))
-    if kind == "ttobench":
-        return ttobench_track_from_dict(doc, str(path))
+    if kind in readers[wanted]:
+        return readers[wanted][kind](doc, str(path))
     if kind is not None:
-        raise FastrailError(f"{path} is {_WHAT[kind]}, not a line: read it with load_vehicle")
-    raise FastrailError(f"{path} is not a line file fastrail reads: expected a railtoolkit running path (schema: "
-                        "https://railtoolkit.org/schema/running-path.json) or a TTOBench track (metadata, stops, "
-                        "speed limits)")
+        other = "load_track" if wanted == "vehicle" else "load_vehicle"
+        raise FastrailError(f"{path} is {_WHAT[kind]}, not a {wanted}: read it with {other}")
+    raise FastrailError(f"{path} is not a {wanted} file fastrail reads: expected {_EXPECTED[wanted]}")
+
+
+_EXPECTED = {"vehicle": "railtoolkit rolling stock (schema: https://railtoolkit.org/schema/rolling-stock.json) or "
+                        "OSRD rolling stock (effort_curves)",
+             "line": "a railtoolkit running path (schema: https://railtoolkit.org/schema/running-path.json) or a "
+                     "TTOBench track (metadata, stops, speed limits)"}

@@ -147,9 +147,23 @@ def _cell(x):
     return x
 
 
-def to_frame(columns):
+def _columns(result, step_s, step_m):
+    if hasattr(result, "sections"):
+        return journey_columns(result, step_s, step_m)
+    return section_columns(result, step_s, step_m)
+
+
+def result_to_frame(result, step_s=None, step_m=None):
+    """A pandas DataFrame of a JourneyResult's or SectionResult's trajectories (raw steps by default)."""
     pd = _common.need_pandas()
-    return pd.DataFrame(columns)
+    return pd.DataFrame(_columns(result, step_s, step_m))
+
+
+def result_to_csv(result, path, step_s=None, step_m=None):
+    """Write a JourneyResult's or SectionResult's trajectories as CSV (every 1 s by default)."""
+    if step_s is None and step_m is None:
+        step_s = 1.0
+    write_csv(_columns(result, step_s, step_m), path)
 
 
 def read_csv(path):
