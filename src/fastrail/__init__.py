@@ -26,8 +26,8 @@ __version__ = "0.1.0"
 __all__ = [
     "Battery", "BatteryElectricVehicle", "Comparison", "DieselElectricVehicle", "DPGrid", "ElectricVehicle",
     "Engine", "FastrailError", "Gearbox", "HybridVehicle", "HydroMechanicVehicle", "TimeAllocation",
-    "allocate_time", "compare",
+    "TractiveEffortVehicle", "allocate_time", "compare",
     "InfeasibleError", "JourneyResult", "MotorGenerator", "SearchSettings", "SectionResult", "SimpleVehicle",
-    "SimulationError", "SweepResult", "TorqueConverter", "Track", "TractiveEffortVehicle", "Trajectory", "evaluate_section",
+    "SimulationError", "SweepResult", "TorqueConverter", "Track", "Trajectory", "evaluate_section",
     "format_gaps", "load_track", "load_vehicle", "optimal_reference", "optimality_gaps", "optimise", "read_hdf5", "read_sweep", "sweep", "time_optimal",
 ]

@@ -435,7 +435,7 @@ def load_vehicle(name_or_path):
 
     Returns
     -------
-    HydroMechanicVehicle, HybridVehicle or SimpleVehicle
+    HydroMechanicVehicle, HybridVehicle, SimpleVehicle, an electric vehicle or TractiveEffortVehicle
     """
     if isinstance(name_or_path, (HydroMechanicVehicle, SimpleVehicle)) or getattr(name_or_path, "kind", "") in (
             "hybrid", "electric", "diesel-electric", "battery-electric", "tractive-effort"):
