@@ -5,32 +5,37 @@ with a Hydro-Mechanic Transmission": a nonlinear 1 s-step powertrain model with 
 planner inside the simulation, and per-subsection searches (bisection on the cruise end, golden
 section on the desired-speed fraction) minimising fuel. The step loop and the searches are
 compiled with Numba; subsections run in parallel with joblib.
+
+The package reads top to bottom as the data flows (see the README's development section):
+``track`` and ``vehicles`` -> ``kernels`` -> ``solve`` -> ``results`` -> ``studies``, ``plot``, ``cli``.
 """
 
+from . import io as io  # readers of other tools' formats, CSV and data-frame writers
 from .errors import FastrailError, InfeasibleError, SimulationError
-from .vehicles.electric import BatteryElectricVehicle, DieselElectricVehicle, ElectricVehicle
-from .solve.inputs import SearchSettings
-from .solve.api import evaluate_section, optimise, time_optimal
-from .solve.allocation import TimeAllocation, allocate_time
-from .studies.optimal_reference import DPGrid, format_gaps, optimal_reference, optimality_gaps
-from .vehicles.components import Battery, MotorGenerator
-from .vehicles.hybrid import HybridVehicle
+from .io.toml import load_track, load_vehicle
 from .results import JourneyResult, SectionResult, Trajectory, read_hdf5
+from .solve.allocation import TimeAllocation, allocate_time
+from .solve.api import evaluate_section, optimise, time_optimal
+from .solve.inputs import SearchSettings
+from .studies.compare import Comparison, compare
+from .studies.optimal_reference import DPGrid, format_gaps, optimal_reference, optimality_gaps
 from .studies.sweep import SweepResult, read_sweep, sweep
 from .track import Track
-from .io.toml import load_track
-from .studies.compare import Comparison, compare
-from .vehicles.components import Engine, Gearbox, TorqueConverter
+from .vehicles.components import Battery, Engine, Gearbox, MotorGenerator, TorqueConverter
 from .vehicles.conventional import HydroMechanicVehicle, SimpleVehicle
-from .io.toml import load_vehicle
+from .vehicles.electric import BatteryElectricVehicle, DieselElectricVehicle, ElectricVehicle
+from .vehicles.hybrid import HybridVehicle
+from .vehicles.resistance import Davis, Sauthoff, Strahl, Wende
+from .vehicles.tractive_effort import TractiveEffortVehicle
 
 __version__ = "0.1.0"
 
 __all__ = [
-    "Battery", "BatteryElectricVehicle", "Comparison", "DieselElectricVehicle", "DPGrid", "ElectricVehicle",
-    "Engine", "FastrailError", "Gearbox", "HybridVehicle", "HydroMechanicVehicle", "TimeAllocation",
-    "allocate_time", "compare",
-    "InfeasibleError", "JourneyResult", "MotorGenerator", "SearchSettings", "SectionResult", "SimpleVehicle",
-    "SimulationError", "SweepResult", "TorqueConverter", "Track", "Trajectory", "evaluate_section",
-    "format_gaps", "load_track", "load_vehicle", "optimal_reference", "optimality_gaps", "optimise", "read_hdf5", "read_sweep", "sweep", "time_optimal",
+    "Battery", "BatteryElectricVehicle", "Comparison", "DieselElectricVehicle", "DPGrid", "Davis", "ElectricVehicle",
+    "Engine", "FastrailError", "Gearbox", "HybridVehicle", "HydroMechanicVehicle", "InfeasibleError",
+    "JourneyResult", "MotorGenerator", "Sauthoff", "SearchSettings", "SectionResult", "SimpleVehicle",
+    "SimulationError", "Strahl", "SweepResult", "TimeAllocation", "TorqueConverter", "Track", "Trajectory",
+    "TractiveEffortVehicle", "Wende", "allocate_time", "compare", "evaluate_section", "format_gaps",
+    "load_track", "load_vehicle", "optimal_reference", "optimality_gaps", "optimise", "read_hdf5", "read_sweep",
+    "sweep", "time_optimal",
 ]

@@ -20,6 +20,7 @@ from ..vehicles.components import Battery, Engine, Gearbox, MotorGenerator, Torq
 from ..vehicles.conventional import HydroMechanicVehicle, SimpleVehicle
 from ..vehicles.electric import ELECTRIC_KINDS, BatteryElectricVehicle, DieselElectricVehicle, ElectricVehicle
 from ..vehicles.hybrid import HybridVehicle
+from .files import read_track_file, read_vehicle_file
 
 _DATA = Path(__file__).resolve().parents[1] / "data"
 
@@ -69,17 +70,20 @@ def load_vehicle(name_or_path):
     Parameters
     ----------
     name_or_path : str or path
-        A built-in name (``"vt642"``, ``"vt642-hybrid"``), a path to a vehicle TOML file, or a
-        vehicle object (returned as it is).
+        A built-in name (``"vt642"``, ``"vt642-hybrid"``), a path to a vehicle TOML file, a
+        railtoolkit rolling-stock (``.yaml``) or OSRD rolling-stock (``.json``) file, or a vehicle
+        object (returned as it is).
 
     Returns
     -------
-    HydroMechanicVehicle, HybridVehicle or SimpleVehicle
+    HydroMechanicVehicle, HybridVehicle, SimpleVehicle, an electric vehicle or TractiveEffortVehicle
     """
     if isinstance(name_or_path, (HydroMechanicVehicle, SimpleVehicle)) or getattr(name_or_path, "kind", "") in (
-            "hybrid", "electric", "diesel-electric", "battery-electric"):
+            "hybrid", "electric", "diesel-electric", "battery-electric", "tractive-effort"):
         return name_or_path
     path = Path(str(name_or_path))
+    if path.suffix.lower() in (".yaml", ".yml", ".json"):
+        return read_vehicle_file(path)  # railtoolkit / OSRD rolling stock
     if not path.suffix:
         path = _DATA / f"{name_or_path}.toml"
         if not path.exists() or str(name_or_path) not in builtin_vehicles():
@@ -205,8 +209,8 @@ def load_track(name_or_path):
     Parameters
     ----------
     name_or_path : str, path or Track
-        A built-in name (``"maintalbahn"``), a path to a line TOML file, or a Track (returned as
-        it is).
+        A built-in name (``"maintalbahn"``), a path to a line TOML file, a railtoolkit
+        running-path (``.yaml``) or TTOBench track (``.json``) file, or a Track (returned as it is).
 
     Returns
     -------
@@ -215,6 +219,8 @@ def load_track(name_or_path):
     if isinstance(name_or_path, Track):
         return name_or_path
     path = Path(str(name_or_path))
+    if path.suffix.lower() in (".yaml", ".yml", ".json"):
+        return read_track_file(path)  # railtoolkit running path / TTOBench track
     if not path.suffix:
         if str(name_or_path) not in builtin_tracks():
             raise FastrailError(
