@@ -3,6 +3,7 @@
 SI inside; litres and kWh are the user-facing totals (``fuel_l``, ``energy_kwh``).
 """
 
+import dataclasses
 import json
 import math
 import os
@@ -561,14 +562,18 @@ class JourneyResult:
 
 _FORMAT = "fastrail-journey"
 _FORMAT_VERSION = 1
-_SECTION_SCALARS = ("index", "p_va", "s_cr_m", "time_s", "target_time_s", "distance_m", "fuel_kg",
-                    "energy_j", "traction_work_j", "braking_work_j", "x", "q", "soc_start", "soc_end",
-                    "recuperated_j", "simulations", "traction_energy_j", "aux_energy_j",
-                    "electric_brake_work_j")
-_SCALAR_UNITS = {"p_va": "1", "s_cr_m": "m", "time_s": "s", "target_time_s": "s", "distance_m": "m",
-                 "fuel_kg": "kg", "energy_j": "J", "traction_work_j": "J", "braking_work_j": "J", "x": "1",
-                 "q": "1", "soc_start": "1", "soc_end": "1", "recuperated_j": "J", "traction_energy_j": "J",
-                 "aux_energy_j": "J", "electric_brake_work_j": "J"}
+# the file's schema is the SectionResult's own: every numeric field is a scalar attribute, its unit
+# read off the name's suffix (a name that says no unit is dimensionless)
+_NOT_SCALARS = ("origin", "destination", "fuel_density_kg_l", "trajectory")
+_SECTION_SCALARS = tuple(f.name for f in dataclasses.fields(SectionResult) if f.name not in _NOT_SCALARS)
+_UNIT_SUFFIXES = (("_s", "s"), ("_m", "m"), ("_kg", "kg"), ("_j", "J"))
+
+
+def _unit_of(name):
+    return next((unit for suffix, unit in _UNIT_SUFFIXES if name.endswith(suffix)), "1")
+
+
+_SCALAR_UNITS = {name: _unit_of(name) for name in _SECTION_SCALARS if name not in ("index", "simulations")}
 
 
 def write_hdf5(journey, path):
