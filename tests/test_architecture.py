@@ -99,3 +99,20 @@ def test_ruff_clean():
     r = subprocess.run([sys.executable, "-m", "ruff", "check", "--no-cache", "src", "tests", "bench"], cwd=ROOT,
                        capture_output=True, text=True)
     assert r.returncode == 0, r.stdout[-3000:]
+
+
+def test_every_vehicle_kind_provides_the_vehicle_protocol():
+    import fastrail
+    from conftest import simple_vehicle
+    from fastrail.vehicles import Vehicle, VehicleKind
+
+    kinds = [fastrail.load_vehicle(n) for n in ("vt642", "vt642-hybrid", "mireo-2", "mireo-plus-b")]
+    kinds += [simple_vehicle(), fastrail.load_vehicle(ROOT / "examples" / "formats" / "osrd_rolling_stock.json")]
+    for v in kinds:
+        assert isinstance(v, Vehicle) and isinstance(v, VehicleKind), v.kind
+        assert v.timing_vehicle().kind and v.fastest_vehicle().kind == v.kind
+    hybrid = kinds[1]
+    assert hybrid.hybrid_active and hybrid.has_battery and hybrid.timing_vehicle() is hybrid.diesel
+    assert not hybrid.fastest_vehicle().hybrid_active
+    bev = kinds[3]
+    assert bev.runs_on_battery and bev.cost_is_energy and bev.planning_vehicle().kind == "electric"

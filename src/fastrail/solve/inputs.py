@@ -12,7 +12,7 @@ from ..io.toml import load_track, load_vehicle
 from ..kernels import layout as L
 from ..kernels.pack import pack_vehicle
 from ..track import Track
-from ..vehicles.base import Vehicle
+from ..vehicles.base import VehicleKind
 
 
 @dataclass(frozen=True)
@@ -58,7 +58,7 @@ DEFAULT_SETTINGS = SearchSettings()
 
 def as_vehicle(vehicle):
     veh = load_vehicle(vehicle) if isinstance(vehicle, (str, bytes)) or hasattr(vehicle, "__fspath__") else vehicle
-    if not isinstance(veh, Vehicle):
+    if not isinstance(veh, VehicleKind):  # the kinds share the Vehicle protocol through this base
         raise FastrailError(f"vehicle must be a name, a path or a fastrail vehicle, got {type(vehicle).__name__}")
     return veh
 
