@@ -22,7 +22,7 @@ from .kernels.codes import ACCEL, BRAKE, COAST, CRUISE, REGIME_NAMES
 from .errors import FastrailError
 from .results import JourneyResult, SectionResult
 
-__all__ = ["PANELS", "fuel_vs_reserve", "limit_pieces", "paper_figures", "plot_journey", "plot_speed",
+__all__ = ["PANELS", "fuel_vs_reserve", "plot_energy_flow", "limit_pieces", "paper_figures", "plot_journey", "plot_speed",
            "track_from_result"]
 
 KMH_PER_M_S = 3.6
@@ -497,6 +497,66 @@ def fuel_vs_reserve(reserves, fuels, ax=None, out=None, title=None, ylabel=None,
         ax.legend(fontsize=8)
     if title is not None:
         _title(ax, own, title)
+    return _finish(ax.figure, out, dpi)
+
+
+def plot_energy_flow(flow, ax=None, out=None, title=None, dpi=DPI):
+    """The energy-flow account as stacked bars: per block, its inputs (left bar) against its outputs,
+    losses and residual (right bar, the residual hatched), in kWh.
+
+    Parameters
+    ----------
+    flow : fastrail.energy.EnergyFlow
+        The account (``journey.energy_flow()``, ``section.energy_flow(vehicle)``).
+    ax : matplotlib.axes.Axes, optional
+        Draw into these axes instead of a new figure.
+    out : str or path, optional
+        Also write the figure to this PNG file.
+    title : str, optional
+        Figure title; by default the account's.
+    dpi : float
+        Resolution of the PNG [dots per inch].
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    Figure, _, Patch = _mpl()
+    blocks = flow.blocks()
+    own = ax is None
+    if own:
+        ax = Figure(figsize=(9.0, 1.0 + 1.1 * len(blocks)), layout="constrained").add_subplot()
+    colours = {"in": "tab:blue", "out": "tab:green", "loss": "tab:red"}
+    ticks, names = [], []
+    for k, (name, total_in, lines) in enumerate(blocks):
+        y = -2.6 * k
+        # a negative residual (outputs and losses exceed the inputs) is drawn on the inputs' bar
+        neg = lines[-1].kwh < 0.0
+        for row, roles in ((y + 0.5, ("in", "residual") if neg else ("in",)),
+                           (y - 0.5, ("out", "loss") if neg else ("out", "loss", "residual"))):
+            left = 0.0
+            for ln in lines:
+                if ln.role not in roles or ln.kwh == 0.0:
+                    continue
+                style = ({"facecolor": "white", "edgecolor": "black", "hatch": "///"} if ln.role == "residual"
+                         else {"color": colours[ln.role], "edgecolor": "white", "alpha": 0.85})
+                width = abs(ln.kwh) if ln.role == "residual" else ln.kwh
+                ax.barh(row, width, left=left, height=0.9, linewidth=0.6, **style)
+                if ln.role != "residual" and abs(ln.kwh) >= 0.12 * max(abs(total_in), 1e-9):
+                    ax.text(left + 0.5 * width, row, ln.label.split(",")[0].split(":")[-1].strip()[:26],
+                            ha="center", va="center", fontsize=6.5, clip_on=True)
+                left += width
+        ticks.append(y)
+        names.append(name.split(" (")[0] + f"\nresidual {lines[-1].kwh:.2f} kWh ({lines[-1].percent:.2f} %)")
+    ax.set_yticks(ticks, names, fontsize=7.5)
+    ax.set_xlabel("energy [kWh]")
+    ax.axvline(0.0, color="black", linewidth=0.6)
+    ax.grid(True, axis="x", linewidth=0.4, alpha=0.6)
+    ax.legend(handles=[Patch(color=colours["in"], label="input"), Patch(color=colours["out"], label="output"),
+                       Patch(color=colours["loss"], label="loss"),
+                       Patch(facecolor="white", edgecolor="black", hatch="///", label="residual")],
+              fontsize=7, loc="lower right")
+    _title(ax, own, title if title is not None else flow.title)
     return _finish(ax.figure, out, dpi)
 
 

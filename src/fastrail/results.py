@@ -339,6 +339,23 @@ class SectionResult:
         """Braking work at the wheel the electric brake did not take [kWh] (all of it without one)."""
         return (self.braking_work_j - self.electric_brake_work_j) / J_PER_KWH
 
+    def energy_flow(self, vehicle):
+        """Where the run's energy goes (``fastrail.energy``): fuel or supply -> losses by component ->
+        wheel -> resistance, gradient, kinetic energy, braking, each block with its residual stated.
+
+        Parameters
+        ----------
+        vehicle : vehicle
+            The vehicle the run was made with (a section does not carry it).
+
+        Returns
+        -------
+        fastrail.energy.EnergyFlow
+        """
+        from .energy import section_flow
+
+        return section_flow(self, vehicle)
+
     def to_frame(self, step_s=None, step_m=None):
         """The trajectory as a pandas DataFrame, units in the column names (``time_s``,
         ``position_m``, ``speed_m_s``, ...): one row per step, or resampled like :meth:`to_csv`.
@@ -479,6 +496,25 @@ class JourneyResult:
         """Recuperated share of the braking energy at the wheel [-]."""
         e = self.braking_energy_wheel_kwh
         return self.recuperated_kwh / e if e > 0.0 else 0.0
+
+    def energy_flow(self, vehicle=None):
+        """Where the journey's energy goes (``fastrail.energy``): the sum of its sections' accounts and
+        of the standing at the stops, each block with its residual stated. ``print(journey.energy_flow())``
+        shows the table.
+
+        Parameters
+        ----------
+        vehicle : vehicle, optional
+            The journey's vehicle; by default rebuilt from ``vehicle_json`` (so a journey read back
+            with :func:`read_hdf5` works too).
+
+        Returns
+        -------
+        fastrail.energy.EnergyFlow
+        """
+        from .energy import journey_flow
+
+        return journey_flow(self, vehicle)
 
     def saving_vs(self, other):
         """Fuel (or energy) saving relative to ``other`` [%].

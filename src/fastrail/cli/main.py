@@ -57,6 +57,9 @@ def _cmd_optimise(args):
               f"{opt.recuperated_kwh:.1f} kWh ({100 * opt.recuperated_fraction:.0f} %); the hybrid runs the "
               "diesel's running times; time-optimal row: purely diesel-driven")
     print(f"({wall:.2f} s)")
+    if args.energy:
+        print()
+        print(opt.energy_flow(vehicle))
     if args.out:
         opt.to_hdf5(args.out)
         print(f"fuel-optimised journey written to {args.out}")
@@ -265,6 +268,8 @@ def build_parser():
                         "time distributed for minimum fuel")
     o.add_argument("--total-time", type=float, default=None, metavar="S",
                    help="total running time without dwell [s] (default: time-optimal + reserve)")
+    o.add_argument("--energy", action="store_true",
+                   help="also print the energy-flow account of the fuel-optimised journey (fastrail.energy)")
     o.add_argument("--optimise-braking", action="store_true",
                    help="hybrid only: also search the braking-force factor q (the paper's Hybrid 2)")
     o.set_defaults(func=_cmd_optimise)
