@@ -21,6 +21,17 @@ def _fmt_table(rows):
     return "\n".join(out)
 
 
+def _write_json(path, doc):
+    """``--json``: an OS error on the path (a directory, read-only, a missing folder, a full disk) is one line."""
+    from .errors import path_error
+
+    try:
+        with open(path, "w") as fh:
+            json.dump(doc, fh, indent=2)
+    except OSError as exc:
+        raise path_error("write", path, exc) from None
+
+
 def _cmd_optimise(args):
     from . import optimise, time_optimal
     from .optimise import _track, _vehicle
@@ -61,9 +72,8 @@ def _cmd_optimise(args):
         opt.to_hdf5(args.out)
         print(f"fuel-optimised journey written to {args.out}")
     if args.json:
-        with open(args.json, "w") as fh:
-            json.dump({"time-optimal": fastest.summary(), "fuel-optimised": opt.summary(),
-                       "saving_pct": opt.saving_vs(fastest)}, fh, indent=2)
+        _write_json(args.json, {"time-optimal": fastest.summary(), "fuel-optimised": opt.summary(),
+                                "saving_pct": opt.saving_vs(fastest)})
         print(f"summary written to {args.json}")
     return 0
 
@@ -104,10 +114,10 @@ def _cmd_paper(args):
         print(f"refinement check (the reference on the 2x refined grid): {checks}")
     print(f"({wall:.2f} s)")
     if args.json:
-        with open(args.json, "w") as fh:
-            json.dump({"table_i": table_i_json(fastest, opt), "table_ii": table_ii_json(opt, hyb_fast, hyb1, hyb2),
-                       "beyond": beyond_rows_json(beyond),
-                       "optimality_gap": None if gaps is None else _gaps_json(gaps, refined)}, fh, indent=2)
+        _write_json(args.json, {
+            "table_i": table_i_json(fastest, opt), "table_ii": table_ii_json(opt, hyb_fast, hyb1, hyb2),
+            "beyond": beyond_rows_json(beyond),
+            "optimality_gap": None if gaps is None else _gaps_json(gaps, refined)})
         print(f"tables written to {args.json}")
     if args.figures:
         from .cli_plot import write_paper_figures
@@ -163,10 +173,9 @@ def _cmd_compare(args):
     print(cmp.table())
     print(f"({time.perf_counter() - t0:.2f} s)")
     if args.json:
-        with open(args.json, "w") as fh:
-            json.dump({"track": cmp.track, "timing": cmp.timing, "reserve": cmp.reserve,
-                       "co2_diesel_kg_l": cmp.co2_diesel_kg_l, "co2_grid_kg_kwh": cmp.co2_grid_kg_kwh,
-                       "rows": cmp.as_dicts()}, fh, indent=2)
+        _write_json(args.json, {"track": cmp.track, "timing": cmp.timing, "reserve": cmp.reserve,
+                                "co2_diesel_kg_l": cmp.co2_diesel_kg_l, "co2_grid_kg_kwh": cmp.co2_grid_kg_kwh,
+                                "rows": cmp.as_dicts()})
         print(f"comparison written to {args.json}")
     return 0
 

@@ -16,3 +16,17 @@ class InfeasibleError(FastrailError):
 
 class SimulationError(RuntimeError):
     """A simulation that did not reach its stop (step cap, stall): a bug or a pathological input."""
+
+
+def path_error(action, path, exc, tmp=None):
+    """A one-line :class:`FastrailError` for an ``OSError`` on a user's path (``action``: "read", "write").
+
+    h5py's messages name whatever file it had open -- a hidden temporary one (``tmp``) is replaced
+    by the user's ``path``.
+    """
+    import os
+
+    reason = exc.strerror or (os.strerror(exc.errno) if exc.errno else str(exc))
+    if tmp:
+        reason = reason.replace(os.fspath(tmp), os.fspath(path))
+    return FastrailError(f"cannot {action} {path}: {reason}")

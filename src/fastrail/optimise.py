@@ -104,9 +104,8 @@ def _settings(settings):
 
 
 def _n_jobs(n_jobs):
-    if n_jobs == -1:
-        return -1
-    return val.integer("n_jobs", n_jobs, 1, 1024)
+    """-1 (one worker per subsection) or 1 .. 1024 workers."""
+    return val.jobs("n_jobs", n_jobs, 1024)
 
 
 def _section_label(sec):

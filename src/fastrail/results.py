@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .codes import REGIME_NAMES
-from .errors import FastrailError
+from .errors import FastrailError, path_error
 from .kernels import layout as L
 
 J_PER_KWH = 3.6e6
@@ -510,7 +510,12 @@ def write_hdf5(journey, path):
     folder = os.path.dirname(os.path.abspath(path))
     if not os.path.isdir(folder):
         raise FastrailError(f"cannot write {path}: the folder {folder} does not exist")
-    fd, tmp = tempfile.mkstemp(prefix=".fastrail-", suffix=".h5.tmp", dir=folder)
+    if os.path.isdir(path):
+        raise FastrailError(f"cannot write {path}: it is a directory")
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=".fastrail-", suffix=".h5.tmp", dir=folder)
+    except OSError as exc:
+        raise path_error("write", path, exc) from None
     os.close(fd)
     try:
         with h5py.File(tmp, "w") as f:
@@ -553,9 +558,11 @@ def write_hdf5(journey, path):
                                                compression_opts=4, shuffle=True)
                         ds.attrs["units"] = unit
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as exc:
         if os.path.exists(tmp):
             os.unlink(tmp)
+        if isinstance(exc, OSError):  # h5py's message names the hidden temporary file, not the user's path
+            raise path_error("write", path, exc, tmp) from None
         raise
 
 

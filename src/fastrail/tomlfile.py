@@ -14,11 +14,14 @@ from .validation import known_keys
 def load_toml(path):
     try:
         with open(path, "rb") as fh:
-            return tomllib.load(fh)
+            text = fh.read().decode("utf-8-sig")  # a byte-order mark (some Windows editors) is not TOML
+        return tomllib.loads(text)
     except FileNotFoundError:
         raise FastrailError(f"no such file: {path}") from None
     except IsADirectoryError:
         raise FastrailError(f"{path} is a directory, not a TOML file") from None
+    except OSError as exc:
+        raise FastrailError(f"cannot read {path}: {exc.strerror or exc}") from None
     except tomllib.TOMLDecodeError as exc:
         raise FastrailError(f"{path} is not valid TOML: {exc}") from None
     except UnicodeDecodeError:

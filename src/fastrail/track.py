@@ -50,8 +50,8 @@ def _check_cover(name, pieces, start, end):
         )
     for (a0, b0, _), (a1, _, _) in zip(ps, ps[1:]):
         if abs(a1 - b0) > 1e-6:
-            kind = "overlap" if a1 < b0 else "gap"
-            raise FastrailError(f"{name} has a {kind} between {min(a1, b0):g} and {max(a1, b0):g} m")
+            kind = "an overlap" if a1 < b0 else "a gap"
+            raise FastrailError(f"{name} has {kind} between {min(a1, b0):g} and {max(a1, b0):g} m")
     return tuple(ps)
 
 

@@ -1,6 +1,7 @@
 """Input checks that name the field and the allowed range."""
 
 import math
+import numbers
 
 import numpy as np
 
@@ -8,13 +9,13 @@ from .errors import FastrailError
 
 
 def number(name, value, lo=-math.inf, hi=math.inf, lo_open=False, hi_open=False):
-    """Return ``value`` as a float after checking it is finite and within [lo, hi] (or open ends)."""
-    if isinstance(value, bool):
+    """Return ``value`` as a float after checking it is finite and within [lo, hi] (or open ends).
+
+    Only numbers are numbers: a string (``"100"``), a bool or any other type is refused, not converted.
+    """
+    if not _is_number(value):
         raise FastrailError(f"{name} must be a number, got {value!r}")
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise FastrailError(f"{name} must be a number, got {value!r}") from None
+    x = float(value)
     if not math.isfinite(x):
         raise FastrailError(f"{name} must be finite, got {x}")
     below = x <= lo if lo_open else x < lo
@@ -24,6 +25,12 @@ def number(name, value, lo=-math.inf, hi=math.inf, lo_open=False, hi_open=False)
         right = ")" if hi_open else "]"
         raise FastrailError(f"{name} = {x:g} is outside the allowed range {left}{lo:g}, {hi:g}{right}")
     return x
+
+
+def _is_number(value):
+    if isinstance(value, np.ndarray) and value.ndim == 0:
+        return value.dtype.kind in "iuf"
+    return isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))
 
 
 def positive(name, value):
@@ -38,9 +45,25 @@ def integer(name, value, lo, hi=10**9):
     return int(value)
 
 
+def jobs(name, value, hi=1024):
+    """A worker count: -1 (one per item: subsection or CPU, as the caller documents) or 1 .. ``hi``."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not (value == -1 or 1 <= value <= hi):
+        raise FastrailError(f"{name} must be -1 or a whole number in [1, {hi}], got {value!r}")
+    return int(value)
+
+
 def array(name, values, lo=-math.inf, hi=math.inf, lo_open=False, min_len=1, increasing=False,
           non_increasing=False):
     """A 1-D float array, every entry checked like :func:`number`, optionally strictly increasing."""
+    if isinstance(values, (str, bytes)):
+        raise FastrailError(f"{name} must be a list of numbers, got {values!r}")
+    if isinstance(values, np.ndarray):
+        if values.dtype.kind not in "iuf":
+            raise FastrailError(f"{name} must be a list of numbers, got {values!r}")
+    elif isinstance(values, (list, tuple)):
+        for i, x in enumerate(values):
+            if not _is_number(x):
+                raise FastrailError(f"{name}[{i}] must be a number, got {x!r}")
     try:
         arr = np.asarray(values, dtype=np.float64)
     except (TypeError, ValueError):
