@@ -433,21 +433,63 @@ def _fastest_rows(vehicle, track, q=1.0):
     return rows
 
 
-def running_time_targets(vehicle, track, reserve=0.10, q=1.0, running_times_s=None):
+def slowest_time(vehicle, section, q=1.0, settings=None, cap_s=None):
+    """Running time of the slowest run the searches reach [s]: desired speed ``p_floor`` x the limit,
+    coasting from the end of the acceleration; None when it is slower than ``cap_s`` (the run stops
+    there, so the check costs no more than the time it asks about).
+
+    A subsection of a few metres never reaches even that desired speed: accelerating and braking, its
+    running time is fixed at (almost) the time-optimal one, and no reserve can stretch it.
+    """
+    steps = max_steps_for(section) if cap_s is None else min(max_steps_for(section), int(cap_s) + 2)
+    st, t = run(pack_vehicle(_planning_vehicle(vehicle)), pack_section(section), section.length_m,
+                _settings(settings).p_floor, 0.0, q, 0.0, 0.5, steps)[:2]
+    return float(t) if st == OK and (cap_s is None or t <= cap_s) else None
+
+
+def reachable_targets(vehicle, track, targets, q=1.0, settings=None):
+    """Reserve-based running times, each at most its subsection's :func:`slowest_time` (a subsection
+    too short to run slower keeps its fixed time: the reserve cannot be spent there)."""
+    out = []
+    for sec, target in zip(track.sections, targets):
+        slow = slowest_time(vehicle, sec, q, settings, cap_s=target)
+        out.append(target if slow is None else min(target, slow))
+    return out
+
+
+def _time_range_text(vehicle, section, q, settings):
+    """"feasible range [fastest, slowest] s" of a subsection, for an infeasible running time."""
+    veh = pack_vehicle(_planning_vehicle(vehicle))
+    st, t_min = run(veh, pack_section(section), section.length_m, 1.0, NO_COAST, q, 0.0, 0.5,
+                    max_steps_for(section))[:2]
+    t_max = slowest_time(vehicle, section, q, settings)
+    lo = f"{t_min:.2f}" if st == OK else "?"
+    hi = f"{t_max:.2f}" if t_max is not None else "?"
+    return f"feasible range [{lo}, {hi}] s"
+
+
+def running_time_targets(vehicle, track, reserve=0.10, q=1.0, running_times_s=None, settings=None):
     """The running time of every subsection for :func:`optimise` [s]: the time-optimal time x
-    (1 + ``reserve``) -- the diesel's for a hybrid, as in the paper -- or ``running_times_s``."""
+    (1 + ``reserve``) -- the diesel's for a hybrid, as in the paper -- at most the subsection's
+    :func:`slowest_time`, or ``running_times_s`` (refused outside a subsection's feasible range)."""
     timing_vehicle = vehicle.diesel if isinstance(vehicle, HybridVehicle) else _planning_vehicle(vehicle)
     fastest = _fastest_rows(timing_vehicle, track, q)
     if running_times_s is None:
-        return [t * (1.0 + reserve) for t, _ in fastest]
+        return reachable_targets(vehicle, track, [t * (1.0 + reserve) for t, _ in fastest], q, settings)
     times = val.array("running_times_s", running_times_s, 0.0, 1e7, lo_open=True)
     if times.size != len(track.sections):
         raise FastrailError(f"running_times_s needs one time per subsection ({len(track.sections)}), "
                             f"got {times.size}")
+    tol = _settings(settings).time_tol_s
     for sec, (t_min, _), t in zip(track.sections, fastest, times):
         if t < t_min:
-            raise InfeasibleError(f"{_section_label(sec)}: running_times_s[{sec.index}] = {t:.2f} s is below "
-                                  f"the minimum running time {t_min:.2f} s")
+            what = f"is below the minimum running time {t_min:.2f} s"
+        elif slowest_time(vehicle, sec, q, settings, cap_s=t - tol) is None:
+            continue
+        else:
+            what = f"is above the maximum running time {slowest_time(vehicle, sec, q, settings):.2f} s"
+        raise InfeasibleError(f"{_section_label(sec)}: running_times_s[{sec.index}] = {t:.2f} s {what} "
+                              f"({_time_range_text(vehicle, sec, q, settings)})")
     return [float(t) for t in times]
 
 
@@ -576,7 +618,7 @@ def optimise(vehicle, track, reserve=0.10, n_jobs=2, settings=None, q=1.0, optim
         return allocate_time(vehicle, track, total_time_s=total_time_s, windows=windows, reserve=reserve,
                              n_jobs=n_jobs, settings=settings, q=q, optimise_braking=optimise_braking,
                              running_times_s=running_times_s, soc_balance=soc_balance).optimal
-    targets = running_time_targets(vehicle, track, reserve, q, running_times_s)
+    targets = running_time_targets(vehicle, track, reserve, q, running_times_s, settings)
     if total_time_s is not None:
         targets = uniform_targets(vehicle, track, total_time_s, q)
     sections, record, _ = optimised_sections(vehicle, track, targets, n_jobs, q, optimise_braking, settings,
@@ -625,10 +667,19 @@ def _allocation_name(allocation, windows):
 
 def uniform_targets(vehicle, track, total_time_s, q=1.0):
     """Running times with one common reserve so that they add up to ``total_time_s`` [s]."""
-    fastest = running_time_targets(vehicle, track, 0.0, q)
+    timing_vehicle = vehicle.diesel if isinstance(vehicle, HybridVehicle) else _planning_vehicle(vehicle)
+    fastest = [t for t, _ in _fastest_rows(timing_vehicle, track, q)]
     t_min = sum(fastest)
     total = val.number("total_time_s", total_time_s, t_min, 1e8)
-    return [t * total / t_min for t in fastest]
+    targets = [t * total / t_min for t in fastest]
+    tol = DEFAULT_SETTINGS.time_tol_s
+    if any(slowest_time(vehicle, sec, q, cap_s=t - tol) is not None for sec, t in zip(track.sections, targets)):
+        # some subsection cannot run that slowly: the common reserve ends where the first one is spent
+        slow = [slowest_time(vehicle, sec, q) for sec in track.sections]
+        t_max = t_min * min(math.inf if s_ is None else s_ / t for s_, t in zip(slow, fastest))
+        raise InfeasibleError(f"total_time_s = {total:.2f} s cannot be met with one common reserve: the feasible "
+                              f"range is [{t_min:.2f}, {t_max:.2f}] s")
+    return targets
 
 
 def search_rows(vehicle, track, targets, n_jobs, q, braking, settings):
@@ -651,7 +702,8 @@ def optimised_sections(vehicle, track, targets, n_jobs, q, braking, settings, so
     plans = []
     for i, ((sec, target), (_, st, p, s_cr, x, q_opt, t, f, sims)) in enumerate(zip(items, rows)):
         if st == SEARCH_INFEASIBLE:
-            raise InfeasibleError(f"{_section_label(sec)}: running time {target:.2f} s cannot be met")
+            raise InfeasibleError(f"{_section_label(sec)}: running time {target:.2f} s cannot be met: "
+                                  f"{_time_range_text(vehicle, sec, q, settings)}")
         if st == SEARCH_SOC_LOW:
             raise InfeasibleError(
                 f"{_section_label(sec)}: the battery cannot be balanced -- even charging with x = -1 ends "

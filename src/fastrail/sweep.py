@@ -28,6 +28,7 @@ from .optimise import (
     _track,
     _vehicle,
     idle_fuel_rate_kg_s,
+    reachable_targets,
     running_time_targets,
     _fastest_rows,
 )
@@ -192,9 +193,9 @@ def journey_summary(vehicle, track, reserve, braking, settings):
         return _electric_summary(vehicle, track, reserve, braking, settings)
     fastest = _fastest_rows(vehicle, track)
     if isinstance(vehicle, HybridVehicle):
-        targets = running_time_targets(vehicle, track, reserve)  # the diesel's running times
+        targets = running_time_targets(vehicle, track, reserve, settings=settings)  # the diesel's running times
     else:
-        targets = [t * (1.0 + reserve) for t, _ in fastest]
+        targets = reachable_targets(vehicle, track, [t * (1.0 + reserve) for t, _ in fastest], 1.0, settings)
     rows = _optimise_chunk(vehicle, list(track.sections), targets, 1.0, braking, settings)
     dwell = sum(s.dwell_after_s for s in track.sections)
     dwell_fuel = idle_fuel_rate_kg_s(vehicle) * dwell

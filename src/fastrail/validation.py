@@ -47,8 +47,10 @@ def integer(name, value, lo, hi=10**9):
 
 def jobs(name, value, hi=1024):
     """A worker count: -1 (one per item: subsection or CPU, as the caller documents) or 1 .. ``hi``."""
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not (value == -1 or 1 <= value <= hi):
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
         raise FastrailError(f"{name} must be -1 or a whole number in [1, {hi}], got {value!r}")
+    if not (value == -1 or 1 <= value <= hi):
+        raise FastrailError(f"{name} = {value} is outside the allowed range: -1 or [1, {hi}]")
     return int(value)
 
 
