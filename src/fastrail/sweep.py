@@ -296,7 +296,7 @@ class _WriterLock:
         self.store, self.path, self.fd = store, store + ".lock", None
 
     def acquire(self):
-        deadline = time.monotonic() + 1.0  # a reader's probe (_live_writer) holds it for microseconds
+        deadline = time.monotonic() + 0.25  # a reader's probe (_live_writer) holds it for microseconds
         while True:
             try:
                 fd = os.open(self.path, os.O_RDWR | os.O_CREAT | (0 if fcntl else os.O_EXCL), 0o644)
