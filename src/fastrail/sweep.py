@@ -4,7 +4,9 @@ A sweep is a vehicle, a line and a grid of parameter paths -> values (a cartesia
 of explicit cases. Each case is a whole journey: the time-optimal run and the fuel-optimised one
 (Hybrid 1 or 2 for a hybrid). Cases run in batches on joblib workers (loky, or Dask for more than
 one machine); every finished case is written to the store at once, so an interrupted sweep -- even
-a killed process -- loses nothing it had finished, and ``resume`` skips what is done.
+a killed process -- loses nothing it had finished, and ``resume`` skips what is done. One writer per
+store is enforced (a lock file beside it); resuming a damaged store recovers every complete row or
+refuses, within seconds (see :class:`_Store`).
 """
 
 import dataclasses
