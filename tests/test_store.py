@@ -273,3 +273,23 @@ def test_store_path_errors_are_one_line(tmp_path, simple, monkeypatch):
         fastrail.sweep(simple, line, {"reserve": [0.1]}, store=tmp_path / "full.h5", progress=False)
     monkeypatch.undo()
     assert sorted(os.listdir(tmp_path)) == ["dir.h5"]
+
+
+def test_store_of_format_version_1_reads_and_resumes(tmp_path, simple):
+    """A store written before one row per chunk (one dataset per column) reads, and a resume rebuilds it."""
+    line = fastrail.Track(stations_m=[0.0, 800.0, 1500.0], speed_limits=[(0.0, 1500.0, 20.0)], dwell_s=10.0)
+    grid = {"reserve": [0.05, 0.1, 0.2]}
+    new = tmp_path / "new.h5"
+    fastrail.sweep(simple, line, grid, store=new, n_jobs=1, progress=False)
+    rows = _rows(new)
+    old = tmp_path / "old.h5"
+    with h5py.File(new, "r") as src, h5py.File(old, "w", libver="latest") as dst:
+        for k in ("format", "spec", "spec_hash", "paths"):
+            dst.attrs[k] = src.attrs[k].decode()  # variable-length strings, as version 1 wrote them
+        dst.attrs["n_cases"] = src.attrs["n_cases"]
+        for name in rows.dtype.names:
+            dst.create_dataset(name, data=rows[name], maxshape=(None,) + rows[name].shape[1:], chunks=True)
+    assert read_sweep(old).tobytes() == read_sweep(new).tobytes()
+    res = fastrail.sweep(simple, line, grid, store=old, n_jobs=1, progress=False)
+    assert (res.ran, res.skipped) == (0, 3)
+    assert _rows(old).tobytes() == rows.tobytes()

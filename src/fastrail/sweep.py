@@ -553,12 +553,12 @@ def _salvage(path):
 def _read_rows(f, attrs):
     """(rows that read, all of them read)."""
     none = np.zeros(0, _row_dtype(len(json.loads(attrs["paths"])), 1))
-    if "rows" not in f:
-        return _read_columns(f, none), False
     try:
+        if "rows" not in f:
+            return _read_columns(f, none), False
         d = f["rows"]
         n, dtype = d.shape[0], d.dtype
-    except Exception:
+    except Exception:  # the root group's links or the dataset's header are lost
         return none, False
     parts = []
 
