@@ -191,7 +191,7 @@ def optimise(vehicle, track, reserve=0.10, n_jobs=2, settings=None, q=1.0, optim
         return allocate_time(vehicle, track, total_time_s=total_time_s, windows=windows, reserve=reserve,
                              n_jobs=n_jobs, settings=settings, q=q, optimise_braking=optimise_braking,
                              running_times_s=running_times_s, soc_balance=soc_balance).optimal
-    targets = running_time_targets(vehicle, track, reserve, q, running_times_s)
+    targets = running_time_targets(vehicle, track, reserve, q, running_times_s, settings)
     if total_time_s is not None:
         targets = uniform_targets(vehicle, track, total_time_s, q)
     sections, record, _ = optimised_sections(vehicle, track, targets, n_jobs, q, optimise_braking, settings,

@@ -84,9 +84,8 @@ def as_settings(settings):
     return settings
 
 def check_n_jobs(n_jobs):
-    if n_jobs == -1:
-        return -1
-    return val.integer("n_jobs", n_jobs, 1, 1024)
+    """-1 (one worker per subsection) or 1 .. 1024 workers."""
+    return val.jobs("n_jobs", n_jobs, 1024)
 
 def section_label(sec):
     return f"subsection {sec.index} ({sec.origin} -> {sec.destination})"
