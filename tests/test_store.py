@@ -21,7 +21,7 @@ import pytest
 
 import fastrail
 from fastrail import FastrailError
-from fastrail.studies.sweep import _salvage, read_sweep
+from fastrail.io.sweep_store import _salvage, read_sweep
 
 LONG = os.environ.get("FASTRAIL_FUZZ") == "long"
 SRC = os.path.join(os.path.dirname(__file__), "..", "src")
@@ -122,7 +122,7 @@ def test_second_writer_is_refused(tmp_path, writer, backend, delay):
 
 
 def test_lock_names_live_writer_and_stale_lock_is_taken_over(tmp_path, simple):
-    from fastrail.studies.sweep import _live_writer, _WriterLock
+    from fastrail.io.sweep_store import _live_writer, _WriterLock
 
     store = str(tmp_path / "s.h5")
     lock = _WriterLock(store).acquire()

@@ -19,7 +19,8 @@ from .solve.api import evaluate_section, optimise, time_optimal
 from .solve.inputs import SearchSettings
 from .studies.compare import Comparison, compare
 from .studies.optimal_reference import DPGrid, format_gaps, optimal_reference, optimality_gaps
-from .studies.sweep import SweepResult, read_sweep, sweep
+from .io.sweep_store import read_sweep
+from .studies.sweep import SweepResult, sweep
 from .track import Track
 from .vehicles.components import Battery, Engine, Gearbox, MotorGenerator, TorqueConverter
 from .vehicles.conventional import HydroMechanicVehicle, SimpleVehicle

@@ -13,8 +13,9 @@ frames need pandas: ``pip install "fastrail[formats]"``.
 from .files import read_track_file, read_vehicle_file
 from .osrd import read_osrd_rolling_stock
 from .railtoolkit import read_railtoolkit_path, read_railtoolkit_train
+from .sweep_store import read_sweep
 from .toml import load_track, load_vehicle
 from .ttobench import read_ttobench_track
 
 __all__ = ["load_track", "load_vehicle", "read_osrd_rolling_stock", "read_railtoolkit_path", "read_railtoolkit_train",
-           "read_track_file", "read_ttobench_track", "read_vehicle_file"]
+           "read_sweep", "read_track_file", "read_ttobench_track", "read_vehicle_file"]
