@@ -24,7 +24,7 @@ import fastrail
 from fastrail.kernels.layout import NREC
 from fastrail.kernels.search import optimise_section
 from fastrail.kernels.section import NO_COAST, simulate
-from fastrail.packing import max_steps_for, pack_section, pack_vehicle
+from fastrail.packing import max_steps_for, pack_limits, pack_section, pack_vehicle
 
 
 @numba.njit(cache=False)
@@ -33,7 +33,7 @@ def _many_runs(veh, sec, length, p_va, s_cr, max_steps, n, x, soc0):
     steps = 0
     empty = np.empty((NREC, 0))
     for _ in range(n):
-        steps += simulate(veh, sec, length, p_va, s_cr, 1.0, x, soc0, max_steps, empty)[5]
+        steps += simulate(veh, sec, length, p_va, s_cr, 1.0, x, soc0, max_steps, empty).steps
     return steps
 
 
@@ -70,16 +70,15 @@ def evaluations_per_s(vehicle, track, repeat):
     veh = pack_vehicle(vehicle)
     fast = fastrail.time_optimal(vehicle, track)
     s = fastrail.SearchSettings()
-    items = [(pack_section(sec), sec.length_m, 1.1 * f.time_s, max_steps_for(sec))
+    items = [(pack_section(sec), sec.length_m, 1.1 * f.time_s, pack_limits(s, max_steps_for(sec)))
              for sec, f in zip(track.sections, fast.sections)]
     sims = []
 
     def go():
         sims.clear()
-        for ps, length, target, ms in items:
-            r = optimise_section(veh, ps, length, 1.0, target, 0.5, False, ms, s.p_floor, 1.0, s.p_tol,
-                                 s.time_tol_s, s.s_cr_tol_m, s.max_iter, s.soc_tol)
-            sims.append(r[8])
+        for ps, length, target, lim in items:
+            r = optimise_section(veh, ps, length, 1.0, target, 0.5, False, lim)
+            sims.append(r.simulations)
 
     t = median_time(go, repeat)
     return sum(sims) / t, sum(sims), t
@@ -139,13 +138,14 @@ def python_twin_ratio(vehicle, track, indices):
         sec = track.sections[i]
         target = 1.1 * fast.sections[i].time_s
         ps, ms = pack_section(sec), max_steps_for(sec)
+        lim = pack_limits(s, ms)
         args = (s.p_floor, 1.0, s.p_tol, s.time_tol_s, s.s_cr_tol_m, s.max_iter, s.soc_tol)
-        t_kernel += median_time(lambda: optimise_section(veh, ps, sec.length_m, 1.0, target, 0.5, False, ms, *args), 5)
+        t_kernel += median_time(lambda: optimise_section(veh, ps, sec.length_m, 1.0, target, 0.5, False, lim), 5)
         t0 = time.perf_counter()
         ref = optimise_section_reference(vehicle, sec, 1.0, target, 0.5, False, ms, *args)
         t_python += time.perf_counter() - t0
-        ker = optimise_section(veh, ps, sec.length_m, 1.0, target, 0.5, False, ms, *args)
-        assert np.isclose(ref[5], ker[5], rtol=1e-9), "twin and kernel disagree"
+        ker = optimise_section(veh, ps, sec.length_m, 1.0, target, 0.5, False, lim)
+        assert np.isclose(ref.cost, ker.cost, rtol=1e-9), "twin and kernel disagree"
     return t_python / t_kernel, t_kernel, t_python
 
 

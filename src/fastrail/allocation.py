@@ -47,7 +47,7 @@ from .optimise import (
     running_time_targets,
     search_rows,
 )
-from .packing import max_steps_for, pack_section, pack_vehicle
+from .packing import max_steps_for, pack_limits, pack_section, pack_vehicle
 
 _SAMPLE_P_TOL = 1e-3  # p_va bracket of the upper sample [-]
 _SAMPLE_Q_TOL = 1e-2  # q bracket of the upper sample (Hybrid 2) [-]
@@ -300,9 +300,9 @@ def _price_after(models, uniform_t, times, rows, model_price):
         return model_price
     prices = []
     for m, t1, t, row in zip(models, uniform_t, times, rows):
-        if m.frozen or abs(t - t1) < 1e-6 * t1 or row[1] != SEARCH_OK:
+        if m.frozen or abs(t - t1) < 1e-6 * t1 or row.status != SEARCH_OK:
             continue
-        f = row[7]
+        f = row.cost
         pts = sorted([(m.times_s[0], m.fuel_kg[0]), (t1, m.fuel_kg[1]), (t, f), (m.times_s[2], m.fuel_kg[2])])
         pts = pts[:3] if t < t1 else pts[1:]
         refit = FuelTimeModel.fit([p[0] for p in pts], [p[1] for p in pts])
@@ -319,15 +319,14 @@ def _min_time_runs(vehicle, track, q, settings):
     veh = pack_vehicle(_planning_vehicle(vehicle))
     hybrid = _hybrid_active(vehicle)
     soc0 = vehicle.battery.soc_start if hybrid else 0.5
-    s = settings
     times, fuel = [], []
     for sec in track.sections:
         psec, ms = pack_section(sec), max_steps_for(sec)
-        st, t = run(veh, psec, sec.length_m, 1.0, NO_COAST, q, 0.0, soc0, ms)[:2]
+        r = run(veh, psec, sec.length_m, 1.0, NO_COAST, q, 0.0, soc0, ms)
+        st, t = r.status, r.time_s
         if st != OK:
             raise InfeasibleError(f"{_section_label(sec)}: the time-optimal run does not arrive ({st})")
-        f = fuel_at(veh, psec, sec.length_m, 1.0, q, t, soc0, hybrid, ms, s.time_tol_s, s.s_cr_tol_m, s.max_iter,
-                    s.soc_tol)[0]
+        f = fuel_at(veh, psec, sec.length_m, 1.0, q, t, soc0, hybrid, pack_limits(settings, ms)).cost
         times.append(float(t))
         fuel.append(float(f))
     return np.array(times), fuel
@@ -409,10 +408,10 @@ def allocate_time(vehicle, track, total_time_s=None, windows=None, reserve=0.10,
     rows2 = search_rows(vehicle, track, list(t2), n_jobs, q, optimise_braking, coarse)
     models = []
     for i, sec in enumerate(uniform_sections):
-        f2 = rows2[i][7] if rows2[i][1] == SEARCH_OK else math.inf
+        f2 = rows2[i].cost if rows2[i].status == SEARCH_OK else math.inf
         # the search's own figure: balanced per subsection like the other samples, whatever the
         # journey's balance (simple vehicle: energy in J, as the kernel returns it)
-        f1 = rows1[i][7] if rows1[i][1] == SEARCH_OK else math.inf
+        f1 = rows1[i].cost if rows1[i].status == SEARCH_OK else math.inf
         models.append(FuelTimeModel.fit((t0[i], uniform_t[i], t2[i]), (f0[i], f1, f2)))
     # frozen subsections keep the uniform time (their model range is that one point)
     if windows:

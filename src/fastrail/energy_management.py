@@ -1,6 +1,6 @@
 """Hybrid energy management beyond the paper's constant split: ECMS and the journey-wide SOC balance.
 
-Strategies (``HybridVehicle.strategy``, packed into ``kernels.layout.HYB_STRATEGY``):
+Strategies (``HybridVehicle.strategy``, packed into ``kernels.params.MotorGenerator.strategy``):
 
 * ``"constant"`` -- the paper's eq. (9): the M/G takes the share x of the drive-shaft power.
 * ``"ecms"`` -- equivalent consumption minimisation: in every traction phase the M/G power that
@@ -9,7 +9,7 @@ Strategies (``HybridVehicle.strategy``, packed into ``kernels.layout.HYB_STRATEG
   chemical power U_oc I: the SOC pays for the charge I dt, and U_oc I includes the battery's
   resistive loss. In energy units s H_u is the usual dimensionless equivalence factor. The
   searches keep their contract on x: s = s0 8^(-x), with s0 the engine's marginal fuel per joule of
-  shaft power (``kernels.layout.ECMS_S0``), so s falls and the final SOC with it as x grows.
+  shaft power (``kernels.params.MotorGenerator.ecms_s0_kg_j``), so s falls and the final SOC with it as x grows.
   Braking (recuperate what the M/G and battery take) and coasting are the same for both.
 
   The Willans fuel map makes the marginal fuel price the same at every operating point, so ECMS is
@@ -69,9 +69,9 @@ def _journey_soc(veh, plan, x, soc0):
     socs = [soc0]
     for sec, psec, p, s_cr, q in plan:
         r = run(veh, psec, sec.length_m, p, s_cr, q, x, socs[-1], max_steps_for(sec))
-        if r[0] != OK:
-            raise SimulationError(f"subsection {sec.index}: the journey SOC balance run failed (status {r[0]})")
-        socs.append(float(r[7]))
+        if r.status != OK:
+            raise SimulationError(f"subsection {sec.index}: the journey SOC balance run failed (status {r.status})")
+        socs.append(float(r.soc_end))
     return socs
 
 
@@ -88,13 +88,13 @@ def balance_journey(vehicle, items, rows, settings):
         The vehicle, strategy set.
     items : list of (Section, float)
         Subsections in journey order with their running times [s].
-    rows : list of tuple
-        The per-subsection optimisation rows of ``optimise`` (index, status, p_va, s_cr, x, q, ...).
+    rows : list of SectionPlan
+        The per-subsection optimisation rows of ``optimise`` (``fastrail.optimise.SectionPlan``).
     settings : SearchSettings
         ``soc_tol`` and ``max_iter`` are used.
     """
     veh = pack_vehicle(vehicle)
-    plan = [(sec, pack_section(sec), row[2], row[3], row[5]) for (sec, _), row in zip(items, rows)]
+    plan = [(sec, pack_section(sec), row.p_va, row.s_cr_m, row.q) for (sec, _), row in zip(items, rows)]
     soc0 = vehicle.battery.soc_start
     tol = settings.soc_tol
     n = len(plan)

@@ -15,7 +15,7 @@ from . import validation as val
 from .errors import FastrailError
 from .vehicle import RPM, HydroMechanicVehicle
 
-# energy management in traction (kernels.layout.HYB_STRATEGY): the paper's constant split, or ECMS
+# energy management in traction (kernels.params.MotorGenerator.strategy): the paper's constant split, or ECMS
 STRATEGY_CODES = {"constant": 0.0, "ecms": 1.0}
 
 

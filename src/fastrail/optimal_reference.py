@@ -39,7 +39,6 @@ from . import validation as val
 from .codes import ACCEL, BRAKE, COAST, CRUISE
 from .errors import FastrailError, InfeasibleError
 from .hybrid import HybridVehicle
-from .kernels import layout as L
 from .kernels.dp import solve, traction_envelope, transition_fuel
 from .packing import pack_vehicle
 from .vehicle import SimpleVehicle
@@ -104,13 +103,14 @@ class Problem:
         return self.klo.size
 
 
-def stage_static_forces(vehicle_vp, section, n_stages, ds):
-    """Rolling resistance r0 cos(theta) + gradient force m g sin(theta) averaged over every stage [N]."""
-    mass, r0 = vehicle_vp[L.MASS], vehicle_vp[L.R0]
+def stage_static_forces(body, section, n_stages, ds):
+    """Rolling resistance r0 cos(theta) + gradient force m g sin(theta) averaged over every stage [N]
+    (``body`` the vehicle record's :class:`~fastrail.kernels.params.Body`)."""
+    mass, r0 = body.mass_kg, body.res_const_n
     gx = np.append(section.grade_x_m, section.length_m)
     g = section.grade
     cos_g = 1.0 / np.sqrt(1.0 + g * g)
-    piece_force = r0 * cos_g + mass * vehicle_vp[L.GRAV] * g * cos_g
+    piece_force = r0 * cos_g + mass * body.gravity_m_s2 * g * cos_g
     # work of the piecewise-constant force from 0 to x, then differences per stage
     cum = np.concatenate([[0.0], np.cumsum(piece_force * np.diff(gx))])
     x = np.arange(n_stages + 1) * ds
@@ -148,21 +148,22 @@ def stage_speed_limits(section, n_stages, ds, v_max, de):
     return j_in, j_out, theta, e_c
 
 
-def transition_tables(vp, de, ds, jmax_all, f_static, f_top):
+def transition_tables(body, de, ds, jmax_all, f_static, f_top):
     """Stage-independent transitions: reach windows per node and per-transition a, dt, vm, f_dyn.
 
     The window of node j holds every node reachable within the vehicle's accelerations: upwards the
     comfort limit and ``f_top[j]``, the largest traction force at any speed >= v_j; downwards
     braking or the strongest coasting deceleration (in traction the train slows less than
-    coasting). The kernel marks the infeasible transitions inside the window.
+    coasting). The kernel marks the infeasible transitions inside the window. ``body``: the vehicle
+    record's :class:`~fastrail.kernels.params.Body`.
     """
-    meff = vp[L.ROT] * vp[L.MASS]
-    r1, r2 = vp[L.R1], vp[L.R2]
+    meff = body.rot_factor * body.mass_kg
+    r1, r2 = body.res_linear_n_s_m, body.res_quad_n_s2_m2
     n = jmax_all + 1
     e = np.arange(n) * de
     v = np.sqrt(e)
-    a_up = np.minimum(vp[L.AMAX], (f_top - min(0.0, float(f_static.min()))) / meff)
-    a_dn = np.maximum(vp[L.BDEC], (r1 * v + r2 * v * v + max(0.0, float(f_static.max()))) / meff)
+    a_up = np.minimum(body.accel_max_m_s2, (f_top - min(0.0, float(f_static.min()))) / meff)
+    a_dn = np.maximum(body.brake_decel_m_s2, (r1 * v + r2 * v * v + max(0.0, float(f_static.max()))) / meff)
     klo = np.maximum(np.ceil((e - 2.0 * ds * a_dn) / de - 1e-9), 0).astype(np.int64)
     khi = np.minimum(np.floor((e + 2.0 * ds * a_up) / de + 1e-9), n - 1).astype(np.int64)
     counts = khi - klo + 1
@@ -183,22 +184,22 @@ def transition_tables(vp, de, ds, jmax_all, f_static, f_top):
 def build_problem(vehicle, section, grid):
     """The discrete problem of ``section`` on ``grid`` with the transition fuel of every static force."""
     veh = pack_vehicle(vehicle)
-    vp = veh[0]
+    body = veh.body
     n_stages = max(1, int(math.ceil(section.length_m / grid.ds_m - 1e-9)))
     ds = section.length_m / n_stages
     de = 2.0 * ds * grid.da_m_s2
-    f_stage = stage_static_forces(vp, section, n_stages, ds)
+    f_stage = stage_static_forces(body, section, n_stages, ds)
     # stages of one gradient piece share a row (rounding of the work differences aside)
     f_static, gid = np.unique(np.round(f_stage, 6), return_inverse=True)
-    j_in, j_out, theta, e_c = stage_speed_limits(section, n_stages, ds, vp[L.VMAX], de)
+    j_in, j_out, theta, e_c = stage_speed_limits(section, n_stages, ds, body.speed_max_m_s, de)
     n_nodes = int(max(j_in.max(), j_out.max())) + 1
     f_top = np.maximum.accumulate(traction_envelope(veh, np.sqrt(np.arange(n_nodes) * de))[::-1])[::-1]
-    klo, khi, off, a, dt, vm, f_dyn = transition_tables(vp, de, ds, n_nodes - 1, f_static, f_top)
+    klo, khi, off, a, dt, vm, f_dyn = transition_tables(body, de, ds, n_nodes - 1, f_static, f_top)
     fuel = np.empty((f_static.size, a.size))
     gear = np.empty((f_static.size, a.size), dtype=np.int64)
     for u, fs in enumerate(f_static):
         transition_fuel(veh, float(fs), ds, a, dt, vm, f_dyn, fuel[u], gear[u])
-    return Problem(ds=ds, de=de, meff=vp[L.ROT] * vp[L.MASS], n_stages=n_stages, j_in=j_in, j_out=j_out, theta=theta, e_c=e_c, gid=gid.astype(np.int64), f_static=f_static,
+    return Problem(ds=ds, de=de, meff=body.rot_factor * body.mass_kg, n_stages=n_stages, j_in=j_in, j_out=j_out, theta=theta, e_c=e_c, gid=gid.astype(np.int64), f_static=f_static,
                    klo=klo, khi=khi, off=off, a=a, dt=dt, vm=vm, f_dyn=f_dyn, fuel=fuel, gear=gear)
 
 
@@ -376,10 +377,10 @@ def _diesel_view(vehicle):
 
 def _lam_scale(vehicle, problem):
     """A time price of the order of the vehicle's fuel per second at full power."""
-    vp = pack_vehicle(vehicle)[0]
+    veh = pack_vehicle(vehicle)
     if isinstance(vehicle, SimpleVehicle):
-        return float(vp[L.PCAP])
-    return float(vp[L.NUNITS] * vp[L.FUEL_K] * 300e3)
+        return float(veh.drive.power_max_w)
+    return float(veh.body.n_units * veh.engine.fuel_k_kg_j * 300e3)
 
 
 def profile_of(problem, nodes):

@@ -11,6 +11,7 @@ import dataclasses
 import json
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -28,10 +29,11 @@ from .codes import (
 )
 from .errors import FastrailError, InfeasibleError, SimulationError
 from .kernels import layout as L
+from .kernels.params import HybridParams, SimpleParams
 from .hybrid import HybridVehicle
 from .kernels.search import optimise_braking, optimise_section, solve_cruise_end
 from .kernels.section import NO_COAST, run, simulate
-from .packing import max_steps_for, pack_section, pack_vehicle
+from .packing import max_steps_for, pack_limits, pack_section, pack_vehicle
 from .results import JourneyResult, SectionResult, Trajectory
 from .track import Track, load_track
 from .vehicle import HydroMechanicVehicle, SimpleVehicle, load_vehicle
@@ -131,38 +133,41 @@ def idle_fuel_rate_kg_s(vehicle):
     """
     if el.energy_is_cost(vehicle):
         return 0.0
-    packed = pack_vehicle(vehicle)
-    vp = packed[0]
+    veh = pack_vehicle(vehicle)
     if isinstance(vehicle, el.DieselElectricVehicle):
         # the generator set feeding the electrical auxiliaries (idle without them)
-        return float(np.interp(vehicle.aux_power_w, np.arange(packed[3].size) / vp[L.DE_INV_DX], packed[3]))
-    w = vp[L.W_IDLE]
-    p_shaft = vp[L.PAUX]
-    if vp[L.HYB] == 1.0:
+        table = veh.genset_fuel_kg_s
+        return float(np.interp(vehicle.aux_power_w, np.arange(table.size) / veh.drive.genset_inv_step_1_w, table))
+    eng, mg = veh.engine, veh.mg
+    w = eng.idle_speed_rad_s
+    p_shaft = eng.aux_power_w
+    if isinstance(veh, HybridParams):
         from .kernels.powertrain import mg_for_battery
 
-        p_mg = mg_for_battery(0.0, w, vp[L.P_AUX_EL], vp[L.MG_KCU], vp[L.MG_KFE], vp[L.MG_P0], vp[L.CONV_ETA])
-        p_shaft += -p_mg / (vp[L.C1_ETA] * vp[L.C2_ETA])
-    p_e = p_shaft / (1.0 - vp[L.PM])
-    return vehicle.n_units * vp[L.FUEL_K] * (p_e + (vp[L.FRIC0] + vp[L.FRIC1] * w) * w)
+        p_mg = mg_for_battery(0.0, w, mg)
+        p_shaft += -p_mg / (mg.clutch_engine_efficiency * mg.clutch_mg_efficiency)
+    p_e = p_shaft / (1.0 - eng.aux_cooling_share)
+    return vehicle.n_units * eng.fuel_k_kg_j * (p_e + (eng.friction_nm + eng.friction_nm_s_rad * w) * w)
 
 
 def check_climbable(vehicle, section):
     """Refuse a subsection with an uphill the vehicle cannot start on (names the gradient)."""
     veh = pack_vehicle(vehicle)
-    vp = veh[0]
-    if vp[L.KIND] == 0:
-        f_start = vp[L.FCAP]
+    body = veh.body
+    if isinstance(veh, SimpleParams):
+        f_start = veh.drive.force_max_n
     else:
-        f_start = min(vp[L.FADH], vp[L.NUNITS] * veh[5][0] * veh[2][0])
-    f_roll = vp[L.R0]
+        # the converter's turbine torque at rest in first gear
+        f_start = min(body.adhesion_force_max_n,
+                      body.n_units * veh.converter_turbine_torque_nm[0] * veh.gear_wheel_force[0])
+    f_roll = body.res_const_n
     steepest = float(section.grade.max())
     if steepest <= 0.0:
         return
     sin_g = steepest / math.sqrt(1.0 + steepest * steepest)
-    if f_start <= f_roll + vehicle.mass_kg * vp[L.GRAV] * sin_g:
+    if f_start <= f_roll + vehicle.mass_kg * body.gravity_m_s2 * sin_g:
         x = float(section.grade_x_m[int(np.argmax(section.grade))])
-        limit = (f_start - f_roll) / (vehicle.mass_kg * vp[L.GRAV])
+        limit = (f_start - f_roll) / (vehicle.mass_kg * body.gravity_m_s2)
         raise InfeasibleError(
             f"{_section_label(section)}: the uphill of {1000 * steepest:.1f} permille from {x:.0f} m is too "
             f"steep for the vehicle to start on; gradients must stay below {1000 * limit:.1f} permille"
@@ -172,12 +177,12 @@ def check_climbable(vehicle, section):
 def _record(veh, psec, section, p_va, s_cr, q, x, soc0, electric=False, battery=False):
     n = max_steps_for(section)
     rec = np.zeros((L.NREC, n))
-    st, t, fuel, wt, wb, k, s_end, soc_end, e_rec = simulate(veh, psec, section.length_m, p_va, s_cr, q, x, soc0,
-                                                              n, rec)
-    if st != OK:
-        _simulation_failed(section, st, f"the run at p_va={p_va:g}, s_cr={min(s_cr, section.length_m):g} m")
-    traj = Trajectory.from_record(rec, k, t, s_end, hybrid=veh[0][L.HYB] == 1.0, electric=electric, battery=battery)
-    return t, fuel, wt, wb, traj, soc_end, e_rec
+    r = simulate(veh, psec, section.length_m, p_va, s_cr, q, x, soc0, n, rec)
+    if r.status != OK:
+        _simulation_failed(section, r.status, f"the run at p_va={p_va:g}, s_cr={min(s_cr, section.length_m):g} m")
+    traj = Trajectory.from_record(rec, r.steps, r.time_s, r.s_end_m, hybrid=isinstance(veh, HybridParams),
+                                  electric=electric, battery=battery)
+    return r.time_s, r.cost, r.traction_work_j, r.braking_work_j, traj, r.soc_end, r.recuperated_j
 
 
 def _hybrid_active(vehicle):
@@ -273,9 +278,8 @@ def evaluate_section(vehicle, track, index, p_va, target_time_s=None, x=0.0, q=1
         return _section_result(vehicle, section, p_va, NO_COAST, q, None, x=x)
     target = val.number("target_time_s", target_time_s, 0.0, 1e7, lo_open=True)
     veh, psec = pack_vehicle(vehicle), pack_section(section)
-    st, s_cr, t, f, sims = solve_cruise_end(veh, psec, section.length_m, p_va, q, target,
-                                            max_steps_for(section), settings.time_tol_s,
-                                            settings.s_cr_tol_m, settings.max_iter)
+    r = solve_cruise_end(veh, psec, section.length_m, p_va, q, target, pack_limits(settings, max_steps_for(section)))
+    st, s_cr, t, sims = r.status, r.s_cr_m, r.time_s, r.simulations
     if st == SEARCH_INFEASIBLE:
         raise InfeasibleError(
             f"{_section_label(section)}: target_time_s = {target:g} s cannot be met at p_va = {p_va:g}; "
@@ -427,10 +431,10 @@ def _fastest_rows(vehicle, track, q=1.0):
     veh = pack_vehicle(run_as)
     rows = []
     for sec in track.sections:
-        st, t, f = run(veh, pack_section(sec), sec.length_m, 1.0, NO_COAST, q, 0.0, 0.5, max_steps_for(sec))[:3]
-        if st != OK:
-            _simulation_failed(sec, st, "the time-optimal run")
-        rows.append((t, f))
+        r = run(veh, pack_section(sec), sec.length_m, 1.0, NO_COAST, q, 0.0, 0.5, max_steps_for(sec))
+        if r.status != OK:
+            _simulation_failed(sec, r.status, "the time-optimal run")
+        rows.append((r.time_s, r.cost))
     return rows
 
 
@@ -452,29 +456,36 @@ def running_time_targets(vehicle, track, reserve=0.10, q=1.0, running_times_s=No
     return [float(t) for t in times]
 
 
-def _optimise_chunk(vehicle, sections, targets, q, braking, settings):
-    """Worker: optimise some subsections.
+class SectionPlan(NamedTuple):
+    """The search's plan of one subsection (a row of :func:`search_rows`)."""
 
-    Returns per subsection (index, status, p_va, s_cr, x, q, time, fuel, simulations).
-    """
+    index: int
+    status: int  # codes.SEARCH_*
+    p_va: float
+    s_cr_m: float
+    x: float
+    q: float
+    time_s: float
+    cost: float  # fuel [kg] or energy [J] by vehicle family (``kernels.params``)
+    simulations: int
+
+
+def _optimise_chunk(vehicle, sections, targets, q, braking, settings):
+    """Worker: optimise some subsections. Returns a :class:`SectionPlan` per subsection."""
     veh = pack_vehicle(vehicle)
     hybrid = _hybrid_active(vehicle)
     soc0 = vehicle.battery.soc_start if hybrid else 0.5
-    s = settings
     out = []
     for sec, target in zip(sections, targets):
-        psec, ms = pack_section(sec), max_steps_for(sec)
+        psec, lim = pack_section(sec), pack_limits(settings, max_steps_for(sec))
         if braking:
-            st, q_opt, p, s_cr, x, t, f, _, _, sims = optimise_braking(
-                veh, psec, sec.length_m, target, soc0, ms, s.p_floor, s.p_tol, s.q_tol, s.time_tol_s,
-                s.s_cr_tol_m, s.max_iter, s.soc_tol)
+            r = optimise_braking(veh, psec, sec.length_m, target, soc0, lim)
+            q_opt = r.q
         else:
+            r = optimise_section(veh, psec, sec.length_m, q, target, soc0, hybrid, lim)
             q_opt = q
-            st, p, s_cr, x, t, f, _, _, sims, _ = optimise_section(
-                veh, psec, sec.length_m, q, target, soc0, hybrid, ms, s.p_floor, 1.0, s.p_tol, s.time_tol_s,
-                s.s_cr_tol_m, s.max_iter, s.soc_tol)
-        out.append((sec.index, int(st), float(p), float(s_cr), float(x), float(q_opt), float(t), float(f),
-                    int(sims)))
+        out.append(SectionPlan(sec.index, int(r.status), float(r.p_va), float(r.s_cr_m), float(r.x), float(q_opt),
+                               float(r.time_s), float(r.cost), int(r.simulations)))
     return out
 
 
@@ -633,7 +644,7 @@ def uniform_targets(vehicle, track, total_time_s, q=1.0):
 
 
 def search_rows(vehicle, track, targets, n_jobs, q, braking, settings):
-    """Raw search rows (index, status, p_va, s_cr, x, q, time, fuel, simulations) per subsection."""
+    """Raw search rows (:class:`SectionPlan`) per subsection."""
     items = list(zip(track.sections, targets))
     return _run_parallel(_optimise_items, items, n_jobs, _planning_vehicle(vehicle), q, braking, settings)
 

@@ -1,22 +1,17 @@
-"""Turn vehicles and sections into the flat arrays the kernels take.
+"""Turn vehicles and sections into the records and arrays the kernels take.
 
-The vehicle tuple is ``(vp, kw, kf, tq_t, av_t, ct_t, c_tr, c_trl, ocv_t)`` and a family tag (see
-:func:`family_tag`): scalars (``kernels.layout``);
-per gear the turbine speed per train speed [rad/s per m/s] and the wheel force per gearbox input
-torque [N per N m]; and tables on uniform grids starting at 0
-(step ``1 / vp[..._INV_DX]``): full-load torque over engine speed [N m] and the same less the
-auxiliaries of eq. (1), (1 - p_m) T_full - P_aux,c / w [N m], the converter's maximum
-turbine torque over turbine speed [N m], and the converter's torque ratio and torque ratio x
-capacity over y = w_turbine / sqrt(T_turbine). Table values are the exact model at the grid nodes.
-The section tuple is the limit, gradient and braking-target arrays of a
-:class:`fastrail.track.Section` (the last target is the station, at the arrival speed), and a
-1-element array holding the departure speed.
-
-The simple kind's electric traction (``fastrail.electric``) uses the slots from ``RG_FCAP`` on; a
-diesel-electric vehicle's generator-set tables travel in the third and fourth table slots (fuel
-rate [kg/s] and engine speed [rad/s] over electrical power, step ``1 / vp[DE_INV_DX]``), which the
-simple kind does not use otherwise; a battery-electric vehicle uses the hybrid's battery slots and
-the open-circuit voltage table.
+A vehicle becomes the record of its kernel family (``kernels.params``: ``SimpleParams``,
+``DieselParams`` or ``HybridParams``), its parameters named and in SI units, built from the one
+declaration in ``kernels.params``. Its tables are on uniform grids starting at 0 (step 1 / the
+record's ``..._inv_step`` scalar): full-load torque over engine speed [N m] and the same less the
+auxiliaries of eq. (1), (1 - p_m) T_full - P_aux,c / w [N m], the converter's maximum turbine torque
+over turbine speed [N m], and the converter's torque ratio and torque ratio x capacity over
+y = w_turbine / sqrt(T_turbine); a diesel-electric vehicle's generator-set fuel rate [kg/s] and
+engine speed [rad/s] over electrical power; a battery's open-circuit voltage over SOC. Table values
+are the exact model at the grid nodes. The section tuple is the limit, gradient and braking-target
+arrays of a :class:`fastrail.track.Section` (the last target is the station, at the arrival speed),
+and a 1-element array holding the departure speed. :func:`pack_limits` makes the searches' settings
+record.
 """
 
 import functools
@@ -25,10 +20,22 @@ import math
 import numpy as np
 from scipy.optimize import brentq
 
-from .codes import KIND_HYDRO, KIND_SIMPLE, SRC_BATTERY, SRC_GENSET, SRC_WIRE
+from .codes import SRC_BATTERY, SRC_GENSET
 from .errors import FastrailError
-from .kernels import layout as L
-from .kernels.families import FAMILY_HYBRID, FAMILY_HYDRO, FAMILY_SIMPLE
+from .kernels.params import (
+    DIESEL,
+    HYBRID,
+    SIMPLE,
+    Battery,
+    Body,
+    Drive,
+    Engine,
+    MotorGenerator,
+    SearchLimits,
+    Transmission,
+    make,
+    make_vehicle,
+)
 from .hybrid import STRATEGY_CODES, HybridVehicle
 from .vehicle import GRAVITY_M_S2, RPM, HydroMechanicVehicle, SimpleVehicle
 
@@ -44,12 +51,8 @@ def _f64(x):
 
 @functools.lru_cache(maxsize=256)
 def pack_vehicle(vehicle):
-    """Packed kernel arrays of ``vehicle`` (cached: vehicles are frozen and hashable), tagged with
-    its kernel family (:func:`family_tag`)."""
-    return family_tag(_pack_core(vehicle))
-
-
-def _pack_core(vehicle):
+    """The kernel record of ``vehicle`` (cached: vehicles are frozen and hashable); its class is the
+    kernel family (``kernels.families``)."""
     if isinstance(vehicle, SimpleVehicle):
         return _pack_simple(vehicle)
     if isinstance(vehicle, HydroMechanicVehicle):
@@ -67,96 +70,66 @@ def _pack_core(vehicle):
     raise FastrailError(f"vehicle must be a fastrail vehicle, got {type(vehicle).__name__}")
 
 
-def family_tag(core):
-    """The core 9-tuple followed by ``family`` one-element arrays. Numba compiles one version of every
-    kernel per tuple type, and the tuple's length is a compile-time constant there, so the diesel's
-    loop carries none of the hybrid's or the electric vehicles' code (they cost it ~10 ns a step)."""
-    vp = core[0]
-    if int(vp[L.KIND]) != KIND_HYDRO:
-        family = FAMILY_SIMPLE
-    else:
-        family = FAMILY_HYBRID if vp[L.HYB] == 1.0 else FAMILY_HYDRO
-    return tuple(core) + tuple(np.zeros(1) for _ in range(family))
+def pack_limits(settings, max_steps, p_ceil=1.0, x_tol=1e-9):
+    """The searches' :class:`~fastrail.kernels.params.SearchLimits` from a
+    :class:`fastrail.SearchSettings` and a subsection's step cap (:func:`max_steps_for`)."""
+    s = settings
+    return SearchLimits(max_steps=int(max_steps), p_floor=float(s.p_floor), p_ceil=float(p_ceil),
+                        p_tol=float(s.p_tol), q_tol=float(s.q_tol), t_tol=float(s.time_tol_s),
+                        s_cr_tol_m=float(s.s_cr_tol_m), x_tol=float(x_tol), soc_tol=float(s.soc_tol),
+                        max_iter=int(s.max_iter))
 
 
-def _common(vp, veh, kind):
-    vp[L.KIND] = kind
-    vp[L.MASS] = veh.mass_kg
-    vp[L.ROT] = veh.rot_factor
-    vp[L.BDEC] = veh.brake_decel_m_s2
-    vp[L.VMAX] = veh.speed_max_m_s
-    vp[L.GRAV] = GRAVITY_M_S2
+def _body(veh, **values):
+    return make(Body, mass_kg=veh.mass_kg, rot_factor=veh.rot_factor, speed_max_m_s=veh.speed_max_m_s,
+                gravity_m_s2=GRAVITY_M_S2, **values)
 
 
 def _pack_simple(veh):
-    vp = _simple_body(veh, veh.power_max_w, veh.regen_fraction, veh.brake_decel_m_s2)
-    one = np.ones(2)
-    return (vp, np.ones(1), np.ones(1), one, one, one, one, one, one)
+    return make_vehicle(SIMPLE, **_simple_body(veh, veh.power_max_w, veh.regen_fraction, veh.brake_decel_m_s2))
 
 
-def _electric_neutral(vp):
-    """The electric slots of a plain simple vehicle: no electric-brake caps, no auxiliaries, wire."""
-    vp[L.RG_FCAP] = math.inf
-    vp[L.RG_PCAP] = math.inf
-    vp[L.AUX_EL] = 0.0
-    vp[L.EL_SRC] = SRC_WIRE
-    vp[L.GEN_ETA] = 1.0
+def _simple_body(veh, power_max_w, regen, brake_decel, **drive):
+    """The body and drive records of the simple kind (Davis resistance, caps, efficiency, regeneration);
+    ``drive`` adds or overrides drive parameters."""
+    body = _body(veh, brake_decel_m_s2=brake_decel, n_units=1.0, adhesion_force_max_n=veh.force_max_n,
+                 accel_max_m_s2=1e9,  # no comfort limit: the force cap decides
+                 res_const_n=veh.davis_a_n, res_linear_n_s_m=veh.davis_b_n_s_m, res_quad_n_s2_m2=veh.davis_c_n_s2_m2)
+    values = dict(force_max_n=veh.force_max_n, power_max_w=power_max_w, efficiency=veh.efficiency,
+                  regen_share=regen, aux_power_w=getattr(veh, "aux_power_w", 0.0))
+    values.update(drive)
+    return {"body": body, "drive": make(Drive, **values)}
 
 
-def _simple_body(veh, power_max_w, regen, brake_decel):
-    """vp of the simple kind's body and traction (Davis resistance, caps, efficiency, regeneration)."""
-    vp = np.zeros(L.NVP)
-    _common(vp, veh, KIND_SIMPLE)
-    vp[L.BDEC] = brake_decel
-    vp[L.NUNITS] = 1.0
-    vp[L.FADH] = veh.force_max_n
-    vp[L.AMAX] = 1e9  # no comfort limit: the force cap decides
-    vp[L.R0] = veh.davis_a_n
-    vp[L.R1] = veh.davis_b_n_s_m
-    vp[L.R2] = veh.davis_c_n_s2_m2
-    vp[L.FCAP] = veh.force_max_n
-    vp[L.PCAP] = power_max_w
-    vp[L.EFF] = veh.efficiency
-    vp[L.REGEN] = regen
-    _electric_neutral(vp)
-    vp[L.AUX_EL] = getattr(veh, "aux_power_w", 0.0)
-    return vp
+def _electric_drive(veh):
+    """The electric vehicle's drive parameters beyond the simple vehicle's: electric-brake caps."""
+    return dict(regen_force_max_n=math.inf if veh.regen_force_max_n is None else veh.regen_force_max_n,
+                regen_power_max_w=math.inf if veh.regen_power_max_w is None else veh.regen_power_max_w)
 
 
 def _pack_electric(veh):
-    vp = _simple_body(veh, veh.power_max_w, veh.regen_efficiency, veh.planner_brake_decel_m_s2)
-    vp[L.RG_FCAP] = math.inf if veh.regen_force_max_n is None else veh.regen_force_max_n
-    vp[L.RG_PCAP] = math.inf if veh.regen_power_max_w is None else veh.regen_power_max_w
-    one = np.ones(2)
-    return (_f64(vp), np.ones(1), np.ones(1), one, one, one, one, one, one)
+    return make_vehicle(SIMPLE, **_simple_body(veh, veh.power_max_w, veh.regen_efficiency,
+                                               veh.planner_brake_decel_m_s2, **_electric_drive(veh)))
 
 
 def _pack_battery_electric(veh):
     """The electric vehicle the planner optimises (``as_electric``) on the battery."""
-    packed = list(_pack_electric(veh.as_electric()))
-    vp = packed[0].copy()
-    bat = veh.battery
-    vp[L.EL_SRC] = SRC_BATTERY
-    packed[0] = _f64(vp)
-    return _with_battery(packed, bat)
+    ev = veh.as_electric()
+    fields = _simple_body(ev, ev.power_max_w, ev.regen_efficiency, ev.planner_brake_decel_m_s2,
+                          supply=SRC_BATTERY, **_electric_drive(ev))
+    return make_vehicle(SIMPLE, **fields, **_battery(veh.battery))
 
 
-def _with_battery(packed, bat):
-    """The packed list with the battery's scalars and its open-circuit voltage table (the kernels'
-    battery model is one, for the hybrid and the battery-electric vehicle)."""
-    vp = packed[0].copy()
-    vp[L.B_Q] = bat.capacity_as
-    vp[L.B_R] = bat.resistance_ohm
-    vp[L.SOC_MIN] = bat.soc_min
-    vp[L.SOC_MAX] = bat.soc_max
-    vp[L.B_PCH] = bat.power_charge_max_w
-    vp[L.B_PDIS] = bat.power_discharge_max_w
-    vp[L.B_ICH] = bat.current_charge_max_a
-    vp[L.B_IDIS] = bat.current_discharge_max_a
-    vp[L.OCV_INV_DX] = OCV_GRID - 1.0
-    packed[0] = _f64(vp)
-    packed[8] = _f64(np.interp(np.linspace(0.0, 1.0, OCV_GRID), bat.ocv_soc, bat.ocv_v))
-    return tuple(packed)
+def _battery(bat):
+    """The battery record and its open-circuit voltage table (the kernels' battery model is one, for
+    the hybrid and the battery-electric vehicle)."""
+    battery = make(Battery, capacity_as=bat.capacity_as, resistance_ohm=bat.resistance_ohm, soc_min=bat.soc_min,
+                   soc_max=bat.soc_max, power_charge_max_w=bat.power_charge_max_w,
+                   power_discharge_max_w=bat.power_discharge_max_w,
+                   current_charge_max_a=bat.current_charge_max_a,
+                   current_discharge_max_a=bat.current_discharge_max_a, ocv_inv_step=OCV_GRID - 1.0)
+    ocv = _f64(np.interp(np.linspace(0.0, 1.0, OCV_GRID), bat.ocv_soc, bat.ocv_v))
+    return {"battery": battery, "ocv_v": ocv}
 
 
 GENSET_GRID = 801  # nodes of the generator set's fuel table over electrical power
@@ -207,14 +180,11 @@ def genset_tables(engine, n_engines, generator_efficiency):
 
 
 def _pack_diesel_electric(veh):
-    vp = _simple_body(veh, veh.wheel_power_max_w, 0.0, veh.brake_decel_m_s2)
-    vp[L.EL_SRC] = SRC_GENSET
-    vp[L.GEN_ETA] = veh.generator_efficiency
-    vp[L.W_IDLE] = veh.engine.idle_speed_rpm * RPM
     fuel, speed, inv_dx = genset_tables(veh.engine, veh.n_engines, veh.generator_efficiency)
-    vp[L.DE_INV_DX] = inv_dx
-    one = np.ones(2)
-    return (_f64(vp), np.ones(1), np.ones(1), _f64(fuel), _f64(speed), one, one, one, one)
+    fields = _simple_body(veh, veh.wheel_power_max_w, 0.0, veh.brake_decel_m_s2, supply=SRC_GENSET,
+                          generator_efficiency=veh.generator_efficiency, genset_inv_step_1_w=inv_dx)
+    engine = make(Engine, idle_speed_rad_s=veh.engine.idle_speed_rpm * RPM)
+    return make_vehicle(SIMPLE, **fields, engine=engine, genset_fuel_kg_s=_f64(fuel), genset_speed_rad_s=_f64(speed))
 
 
 class ConverterModel:
@@ -321,46 +291,43 @@ class ConverterModel:
         return brentq(gap, 1e-6, w_hi, xtol=1e-10, maxiter=200)
 
 
-def _pack_hydro(veh, aux_mech_w=None, shaft_efficiency=1.0):
-    """Diesel arrays; a hybrid passes its mechanical share of P_aux,c and clutch C1's efficiency."""
+def _pack_hydro(veh, aux_mech_w=None, shaft_efficiency=1.0, family=DIESEL, **extra):
+    """The diesel record; a hybrid passes its mechanical share of P_aux,c, clutch C1's efficiency,
+    its family and its M/G and battery (``extra``)."""
     e, g = veh.engine, veh.gearbox
     aux_w = e.aux_const_w if aux_mech_w is None else aux_mech_w
-    vp = np.zeros(L.NVP)
-    _common(vp, veh, KIND_HYDRO)
-    vp[L.NUNITS] = veh.n_units
-    vp[L.FADH] = veh.traction_force_max_n
-    vp[L.AMAX] = veh.accel_max_m_s2
-    vp[L.R0] = veh.rolling_coefficient * veh.mass_kg * GRAVITY_M_S2
-    vp[L.R1] = 0.0
-    vp[L.R2] = 0.5 * veh.air_density_kg_m3 * veh.drag_coefficient * veh.frontal_area_m2
-    vp[L.WHEEL_R] = veh.wheel_radius_m
-    vp[L.AXLE_I] = veh.axle_ratio
-    vp[L.AXLE_ETA] = veh.axle_efficiency
-    vp[L.PAUX] = aux_w
-    vp[L.PM] = e.aux_cooling_share
-    vp[L.W_IDLE] = e.idle_speed_rpm * RPM
-    vp[L.W_MAX] = e.max_speed_rpm * RPM
-    vp[L.T_IN_MAX] = g.input_torque_max_nm
-    vp[L.FUEL_K] = 1.0 / (e.indicated_efficiency * e.fuel_lhv_j_kg)
+    body = _body(veh, brake_decel_m_s2=veh.brake_decel_m_s2, n_units=veh.n_units,
+                 adhesion_force_max_n=veh.traction_force_max_n, accel_max_m_s2=veh.accel_max_m_s2,
+                 res_const_n=veh.rolling_coefficient * veh.mass_kg * GRAVITY_M_S2, res_linear_n_s_m=0.0,
+                 res_quad_n_s2_m2=0.5 * veh.air_density_kg_m3 * veh.drag_coefficient * veh.frontal_area_m2)
     # P_fric = fmep * V_d * n / 120 with n in rpm = fmep * V_d * w / (4 pi)
-    vp[L.FRIC0] = e.fmep_const_pa * e.displacement_m3 / (4.0 * math.pi)
-    vp[L.FRIC1] = e.fmep_per_krpm_pa / (1000.0 * RPM) * e.displacement_m3 / (4.0 * math.pi)
-    vp[L.NGEARS] = len(g.ratios)
-    vp[L.UP_PART], vp[L.UP_FULL] = (x * RPM for x in g.upshift_rpm)
-    vp[L.DN_PART], vp[L.DN_FULL] = (x * RPM for x in g.downshift_rpm)
+    engine = make(Engine, aux_power_w=aux_w, aux_cooling_share=e.aux_cooling_share,
+                  idle_speed_rad_s=e.idle_speed_rpm * RPM, max_speed_rad_s=e.max_speed_rpm * RPM,
+                  fuel_k_kg_j=1.0 / (e.indicated_efficiency * e.fuel_lhv_j_kg),
+                  friction_nm=e.fmep_const_pa * e.displacement_m3 / (4.0 * math.pi),
+                  friction_nm_s_rad=e.fmep_per_krpm_pa / (1000.0 * RPM) * e.displacement_m3 / (4.0 * math.pi),
+                  full_load_inv_step_s_rad=1.0 / (TQ_STEP_RPM * RPM))
     n_tq = int(math.ceil(e.max_speed_rpm / TQ_STEP_RPM)) + 1
     tq_t = np.interp(np.arange(n_tq) * TQ_STEP_RPM, e.full_load_speed_rpm, e.full_load_torque_nm)
     w_nodes = np.maximum(np.arange(n_tq) * TQ_STEP_RPM * RPM, 0.5 * e.idle_speed_rpm * RPM)
     av_t = shaft_efficiency * ((1.0 - e.aux_cooling_share) * tq_t - aux_w / w_nodes)
-    vp[L.TQ_INV_DX] = 1.0 / (TQ_STEP_RPM * RPM)
-    conv_tables = _converter_tables(veh.engine, g, veh.converter, aux_mech_w, shaft_efficiency)
-    vp[L.NU_CAP], vp[L.W_LOCK], vp[L.CT_INV_DX], vp[L.CY_INV_DX], ct_t, c_tr, c_trl = conv_tables
+    nu_cap, w_lock, ct_inv, cy_inv, ct_t, c_tr, c_trl = _converter_tables(veh.engine, g, veh.converter, aux_mech_w,
+                                                                         shaft_efficiency)
+    up_part, up_full = (x * RPM for x in g.upshift_rpm)
+    dn_part, dn_full = (x * RPM for x in g.downshift_rpm)
+    transmission = make(Transmission, wheel_radius_m=veh.wheel_radius_m, axle_ratio=veh.axle_ratio,
+                        axle_efficiency=veh.axle_efficiency, input_torque_max_nm=g.input_torque_max_nm,
+                        n_gears=len(g.ratios), lockup_turbine_speed_rad_s=w_lock, upshift_part_rad_s=up_part,
+                        upshift_full_rad_s=up_full, downshift_part_rad_s=dn_part, downshift_full_rad_s=dn_full,
+                        converter_speed_ratio_max=nu_cap, converter_torque_inv_step_s_rad=ct_inv,
+                        converter_y_inv_step=cy_inv)
     ratios = np.array(g.ratios)
     kw = veh.axle_ratio * ratios / veh.wheel_radius_m
     kf = ratios * np.array(g.efficiencies) * veh.axle_ratio * veh.axle_efficiency / veh.wheel_radius_m
-    ocv = np.ones(2)
-    return (_f64(vp), _f64(kw), _f64(kf), _f64(tq_t), _f64(av_t), _f64(ct_t), _f64(c_tr),
-            _f64(c_trl), ocv)
+    return make_vehicle(family, body=body, engine=engine, transmission=transmission, gear_turbine_speed=_f64(kw),
+                        gear_wheel_force=_f64(kf), full_load_torque_nm=_f64(tq_t), available_torque_nm=_f64(av_t),
+                        converter_turbine_torque_nm=_f64(ct_t), converter_torque_ratio=_f64(c_tr),
+                        converter_tr_capacity=_f64(c_trl), **extra)
 
 
 @functools.lru_cache(maxsize=64)
@@ -391,31 +358,24 @@ OCV_GRID = 201  # nodes of the battery's open-circuit voltage table over SOC in 
 
 
 def _pack_hybrid(veh):
-    """The diesel arrays with the hybrid's mass, auxiliaries split by eq. (8), M/G and battery."""
+    """The diesel record with the hybrid's mass, auxiliaries split by eq. (8), M/G and battery."""
     diesel = veh.as_diesel()
     if not veh.mg_enabled:
         return _pack_hydro(diesel)  # purely diesel-driven: every auxiliary mechanical
     mg, bat = veh.motor_generator, veh.battery
     p_el = veh.aux_electric_share * diesel.engine.aux_const_w
-    packed = list(_pack_hydro(diesel, aux_mech_w=diesel.engine.aux_const_w - p_el,
-                              shaft_efficiency=mg.clutch_engine_efficiency))
-    vp = packed[0].copy()
-    vp[L.HYB] = 1.0
-    vp[L.MG_TMAX] = mg.torque_max_nm
-    vp[L.MG_PMAX] = mg.power_max_w
-    vp[L.MG_WMAX] = mg.speed_max_rpm * RPM
-    vp[L.MG_KCU] = mg.loss_copper_w_per_nm2
-    vp[L.MG_KFE] = mg.loss_iron_w_s
-    vp[L.MG_P0] = mg.loss_constant_w
-    vp[L.CONV_ETA] = mg.converter_efficiency
-    vp[L.C1_ETA] = mg.clutch_engine_efficiency
-    vp[L.C2_ETA] = mg.clutch_mg_efficiency
-    vp[L.P_AUX_EL] = p_el
-    vp[L.HYB_STRATEGY] = STRATEGY_CODES[veh.strategy]
-    # ECMS: a joule from the battery is worth, at x = 0, what a joule of shaft power costs the engine
-    vp[L.ECMS_S0] = vp[L.FUEL_K] / (mg.clutch_engine_efficiency * (1.0 - diesel.engine.aux_cooling_share))
-    packed[0] = _f64(vp)
-    return _with_battery(packed, bat)
+    fuel_k = 1.0 / (diesel.engine.indicated_efficiency * diesel.engine.fuel_lhv_j_kg)
+    motor_generator = make(
+        MotorGenerator, torque_max_nm=mg.torque_max_nm, power_max_w=mg.power_max_w,
+        speed_max_rad_s=mg.speed_max_rpm * RPM, loss_copper_w_per_nm2=mg.loss_copper_w_per_nm2,
+        loss_iron_w_s=mg.loss_iron_w_s, loss_constant_w=mg.loss_constant_w,
+        converter_efficiency=mg.converter_efficiency, clutch_engine_efficiency=mg.clutch_engine_efficiency,
+        clutch_mg_efficiency=mg.clutch_mg_efficiency, aux_electric_w=p_el, strategy=STRATEGY_CODES[veh.strategy],
+        # ECMS: a joule from the battery is worth, at x = 0, what a joule of shaft power costs the engine
+        ecms_s0_kg_j=fuel_k / (mg.clutch_engine_efficiency * (1.0 - diesel.engine.aux_cooling_share)))
+    return _pack_hydro(diesel, aux_mech_w=diesel.engine.aux_const_w - p_el,
+                       shaft_efficiency=mg.clutch_engine_efficiency, family=HYBRID, mg=motor_generator,
+                       **_battery(bat))
 
 
 def pack_section(section):

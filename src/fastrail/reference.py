@@ -27,11 +27,12 @@ Fuel, engine and electric numbers use the clearest formula and agree to ~1e-15.
 Use::
 
     totals, record = simulate_reference(vehicle, section, p_va, s_cr, q=1.0, x=0.0, soc0=None)
-    (status, time_s, fuel, traction_work_j, braking_work_j, steps, final_position_m, final_soc,
-     recuperated_j) = totals
+    totals.time_s, totals.cost, totals.steps, totals.soc_end   # ... (kernels.params.RunTotals)
     record["v_m_s"]   # float64 array, one value per step
 
-``totals`` is the tuple that ``kernels.section.simulate`` returns. ``record`` is a dict mapping
+``totals`` is the :class:`~fastrail.kernels.params.RunTotals` that ``kernels.section.simulate``
+returns; the searches return the kernels' records too (``CruiseEnd``, ``PRange``, ``Balance``,
+``Evaluation``, ``SearchResult``, ``BrakingResult``). ``record`` is a dict mapping
 every name of ``fastrail.results.TRAJECTORY_FIELDS`` -- and for an active hybrid also of
 ``HYBRID_FIELDS`` -- to a float64 array of length ``steps``. It holds the same numbers as the
 kernel's ``rec[row, :steps]``. As in the kernel, ``gear``, ``regime`` and ``mode`` are whole numbers
@@ -94,7 +95,8 @@ from .codes import (
 )
 from .errors import FastrailError
 from .hybrid import HybridVehicle
-from .kernels import layout as L  # index constants only
+from .kernels import layout as L  # record row constants only
+from .kernels.params import Balance, BrakingResult, CruiseEnd, Evaluation, PRange, RunTotals, SearchResult
 from .packing import max_steps_for, pack_vehicle
 from .results import BATTERY_FIELDS, ELECTRIC_FIELDS, HYBRID_FIELDS, TRAJECTORY_FIELDS
 from .vehicle import GRAVITY_M_S2, RPM, HydroMechanicVehicle, SimpleVehicle
@@ -297,7 +299,7 @@ class DieselPowertrain:
         """The fields of the diesel part ``diesel``, with the tables and converter constants of
         ``packed``; the per-gear factors are derived here."""
         engine, gearbox = diesel.engine, diesel.gearbox
-        vp, _kw, _kf, tq_t, av_t, ct_t, c_tr, c_trl, _ocv = packed[:9]
+        eng, tr = packed.engine, packed.transmission  # the grid steps and converter constants, by name
         gears = tuple(
             Gear(
                 turbine_speed_per_train_speed=diesel.axle_ratio * ratio / diesel.wheel_radius_m,
@@ -325,13 +327,14 @@ class DieselPowertrain:
             upshift_full_rad_s=gearbox.upshift_rpm[1] * RPM,
             downshift_part_rad_s=gearbox.downshift_rpm[0] * RPM,
             downshift_full_rad_s=gearbox.downshift_rpm[1] * RPM,
-            lockup_turbine_speed_rad_s=float(vp[L.W_LOCK]),
-            converter_speed_ratio_max=float(vp[L.NU_CAP]),
-            full_load_torque=UniformTable.from_packed(tq_t, vp[L.TQ_INV_DX]),
-            available_input_torque=UniformTable.from_packed(av_t, vp[L.TQ_INV_DX]),
-            converter_turbine_torque=UniformTable.from_packed(ct_t, vp[L.CT_INV_DX]),
-            converter_torque_ratio=UniformTable.from_packed(c_tr, vp[L.CY_INV_DX]),
-            converter_tr_x_capacity=UniformTable.from_packed(c_trl, vp[L.CY_INV_DX]),
+            lockup_turbine_speed_rad_s=float(tr.lockup_turbine_speed_rad_s),
+            converter_speed_ratio_max=float(tr.converter_speed_ratio_max),
+            full_load_torque=UniformTable.from_packed(packed.full_load_torque_nm, eng.full_load_inv_step_s_rad),
+            available_input_torque=UniformTable.from_packed(packed.available_torque_nm, eng.full_load_inv_step_s_rad),
+            converter_turbine_torque=UniformTable.from_packed(packed.converter_turbine_torque_nm,
+                                                              tr.converter_torque_inv_step_s_rad),
+            converter_torque_ratio=UniformTable.from_packed(packed.converter_torque_ratio, tr.converter_y_inv_step),
+            converter_tr_x_capacity=UniformTable.from_packed(packed.converter_tr_capacity, tr.converter_y_inv_step),
         )
 
     # --- engine
@@ -559,12 +562,12 @@ class ElectricTraction(SimpleTraction):
         from .electric import BatteryElectricVehicle, DieselElectricVehicle
 
         packed = pack_vehicle(vehicle)
-        vp = packed[0]
         if isinstance(vehicle, DieselElectricVehicle):
+            step = packed.drive.genset_inv_step_1_w
             return cls(force_max_n=vehicle.force_max_n, power_max_w=vehicle.wheel_power_max_w,
                        efficiency=vehicle.efficiency, regen_fraction=0.0, aux_power_w=vehicle.aux_power_w,
-                       supply="genset", genset_fuel=UniformTable.from_packed(packed[3], vp[L.DE_INV_DX]),
-                       genset_speed=UniformTable.from_packed(packed[4], vp[L.DE_INV_DX]),
+                       supply="genset", genset_fuel=UniformTable.from_packed(packed.genset_fuel_kg_s, step),
+                       genset_speed=UniformTable.from_packed(packed.genset_speed_rad_s, step),
                        generator_efficiency=vehicle.generator_efficiency,
                        idle_speed_rad_s=vehicle.engine.idle_speed_rpm * RPM)
         battery = None
@@ -738,14 +741,13 @@ class BatteryModel:
 
     @classmethod
     def of(cls, battery, packed):
-        vp, ocv_table = packed[0], packed[8]
         return cls(capacity_as=battery.capacity_as, resistance_ohm=battery.resistance_ohm,
                    soc_min=battery.soc_min, soc_max=battery.soc_max,
                    power_charge_max_w=battery.power_charge_max_w,
                    power_discharge_max_w=battery.power_discharge_max_w,
                    current_charge_max_a=battery.current_charge_max_a,
                    current_discharge_max_a=battery.current_discharge_max_a,
-                   open_circuit_voltage=UniformTable.from_packed(ocv_table, vp[L.OCV_INV_DX]))
+                   open_circuit_voltage=UniformTable.from_packed(packed.ocv_v, packed.battery.ocv_inv_step))
 
     def terminal_power_w(self, current_a, ocv_v):
         return ocv_v * current_a - self.resistance_ohm * current_a * current_a
@@ -1603,7 +1605,8 @@ class Run:
             if tally.arrived:
                 status = OK
                 break
-        totals = (status, self.t_s, fuel, traction_work, braking_work, steps, self.s_m, self.soc, recuperated)
+        totals = RunTotals(status, self.t_s, fuel, traction_work, braking_work, steps, self.s_m, self.soc,
+                           recuperated)
         return totals, rows
 
     def record_row(self, tally, s0, v0, regime0, soc0, dt):
@@ -1716,16 +1719,16 @@ def solve_cruise_end_reference(vehicle, section, p_va, q, target_t, max_steps, t
 
     st, t_fast, f_fast = time_and_fuel(length)
     if st != OK:
-        return SEARCH_SIM_FAILED, length, t_fast, f_fast, 1
+        return CruiseEnd(SEARCH_SIM_FAILED, length, t_fast, f_fast, 1)
     if t_fast > target_t + t_tol:
-        return SEARCH_INFEASIBLE, length, t_fast, f_fast, 1
+        return CruiseEnd(SEARCH_INFEASIBLE, length, t_fast, f_fast, 1)
     if t_fast >= target_t - t_tol:
-        return SEARCH_OK, length, t_fast, f_fast, 1
+        return CruiseEnd(SEARCH_OK, length, t_fast, f_fast, 1)
     st, t_slow, f_slow = time_and_fuel(0.0)
     if st != OK:
-        return SEARCH_SIM_FAILED, 0.0, t_slow, f_slow, 2
+        return CruiseEnd(SEARCH_SIM_FAILED, 0.0, t_slow, f_slow, 2)
     if t_slow < target_t - t_tol:
-        return SEARCH_EARLY, 0.0, t_slow, f_slow, 2
+        return CruiseEnd(SEARCH_EARLY, 0.0, t_slow, f_slow, 2)
     slow, fast = 0.0, length  # s_cr with time >= target, with time <= target
     best_x, best_t, best_f = 0.0, t_slow, f_slow
     simulations = 2
@@ -1734,7 +1737,7 @@ def solve_cruise_end_reference(vehicle, section, p_va, q, target_t, max_steps, t
         st, t_mid, f_mid = time_and_fuel(mid)
         simulations += 1
         if st != OK:
-            return SEARCH_SIM_FAILED, mid, t_mid, f_mid, simulations
+            return CruiseEnd(SEARCH_SIM_FAILED, mid, t_mid, f_mid, simulations)
         if abs(t_mid - target_t) < abs(best_t - target_t):
             best_x, best_t, best_f = mid, t_mid, f_mid
         if abs(t_mid - target_t) <= t_tol:
@@ -1745,7 +1748,7 @@ def solve_cruise_end_reference(vehicle, section, p_va, q, target_t, max_steps, t
             fast = mid
         if fast - slow <= x_tol:
             break
-    return SEARCH_OK, best_x, best_t, best_f, simulations
+    return CruiseEnd(SEARCH_OK, best_x, best_t, best_f, simulations)
 
 
 def _time_run(vehicle, section, p_va, s_cr, q, max_steps):
@@ -1786,14 +1789,14 @@ def feasible_p_range_reference(vehicle, section, q, target_t, max_steps, p_floor
     length = float(section.length_m)
     st, t_ceil = _time_run(vehicle, section, p_ceil, length, q, max_steps)
     if st != OK:
-        return SEARCH_SIM_FAILED, p_ceil, p_ceil, 1
+        return PRange(SEARCH_SIM_FAILED, p_ceil, p_ceil, 1)
     if t_ceil > target_t:
-        return SEARCH_INFEASIBLE, p_ceil, p_ceil, 1
+        return PRange(SEARCH_INFEASIBLE, p_ceil, p_ceil, 1)
     simulations = 1
     st, t_floor = _time_run(vehicle, section, p_floor, length, q, max_steps)
     simulations += 1
     if st != OK:
-        return SEARCH_SIM_FAILED, p_floor, p_floor, simulations
+        return PRange(SEARCH_SIM_FAILED, p_floor, p_floor, simulations)
     if t_floor <= target_t:
         p_min = p_floor
     else:
@@ -1801,11 +1804,11 @@ def feasible_p_range_reference(vehicle, section, q, target_t, max_steps, p_floor
                                  p_tol, max_iter)
         simulations += k
         if st != OK:
-            return st, p_min, p_min, simulations
+            return PRange(st, p_min, p_min, simulations)
     st, t_coast = _time_run(vehicle, section, p_ceil, 0.0, q, max_steps)
     simulations += 1
     if st != OK:
-        return SEARCH_SIM_FAILED, p_min, p_ceil, simulations
+        return PRange(SEARCH_SIM_FAILED, p_min, p_ceil, simulations)
     if t_coast >= target_t:
         p_max = p_ceil
     else:
@@ -1813,9 +1816,9 @@ def feasible_p_range_reference(vehicle, section, q, target_t, max_steps, p_floor
                                  p_tol, max_iter)
         simulations += k
         if st != OK:
-            return st, p_min, p_max, simulations
+            return PRange(st, p_min, p_max, simulations)
         p_max = max(p_max, p_min)
-    return SEARCH_OK, p_min, p_max, simulations
+    return PRange(SEARCH_OK, p_min, p_max, simulations)
 
 
 def balance_soc_reference(vehicle, section, p_va, s_cr, q, soc0, max_steps, soc_tol, x_tol, max_iter):
@@ -1834,20 +1837,20 @@ def balance_soc_reference(vehicle, section, p_va, s_cr, q, soc0, max_steps, soc_
         nonlocal simulations
         simulations += 1
         totals = _run(vehicle, section, p_va, s_cr, q, max_steps, x, soc0)
-        return totals, totals[7] - soc0
+        return totals, totals.soc_end - soc0
 
     def result(status, x, totals):
-        return status, x, totals[1], totals[2], totals[7], totals[8], simulations
+        return Balance(status, x, totals.time_s, totals.cost, totals.soc_end, totals.recuperated_j, simulations)
 
     totals, lo_excess = excess_at(-1.0)  # the most charging: the SOC ends highest
-    if totals[0] != OK:
+    if totals.status != OK:
         return result(SEARCH_SIM_FAILED, -1.0, totals)
     if lo_excess < -soc_tol:
         return result(SEARCH_SOC_LOW, -1.0, totals)
     if lo_excess <= soc_tol:
         return result(SEARCH_OK, -1.0, totals)
     totals, hi_excess = excess_at(1.0)  # pure M/G: the SOC ends lowest
-    if totals[0] != OK:
+    if totals.status != OK:
         return result(SEARCH_SIM_FAILED, 1.0, totals)
     if hi_excess > soc_tol:
         return result(SEARCH_SOC_HIGH, 1.0, totals)
@@ -1861,7 +1864,7 @@ def balance_soc_reference(vehicle, section, p_va, s_cr, q, soc0, max_steps, soc_
         if not lo < x < hi:
             x = 0.5 * (lo + hi)
         totals, excess = excess_at(x)
-        if totals[0] != OK:
+        if totals.status != OK:
             return result(SEARCH_SIM_FAILED, x, totals)
         if abs(excess) <= soc_tol or hi - lo <= x_tol:
             break
@@ -1888,12 +1891,12 @@ def fuel_at_reference(vehicle, section, p_va, q, target_t, soc0, balance, max_st
     st, s_cr, t, fuel, simulations = solve_cruise_end_reference(vehicle, section, p_va, q, target_t, max_steps,
                                                                 t_tol, x_tol, max_iter, 0.0, soc0)
     if st != SEARCH_OK:
-        return math.inf, s_cr, 0.0, t, soc0, 0.0, simulations
+        return Evaluation(math.inf, s_cr, 0.0, t, soc0, 0.0, simulations)
     if not balance:
-        return fuel, s_cr, 0.0, t, soc0, 0.0, simulations
+        return Evaluation(fuel, s_cr, 0.0, t, soc0, 0.0, simulations)
     st, x, t, fuel, soc_end, recuperated, k = balance_soc_reference(vehicle, section, p_va, s_cr, q, soc0,
                                                                     max_steps, soc_tol, 1e-9, max_iter)
-    return (fuel if st == SEARCH_OK else math.inf), s_cr, x, t, soc_end, recuperated, simulations + k
+    return Evaluation(fuel if st == SEARCH_OK else math.inf, s_cr, x, t, soc_end, recuperated, simulations + k)
 
 
 def _golden_section(cost_at, a, b, tol, max_iter):
@@ -1929,7 +1932,7 @@ def optimise_section_reference(vehicle, section, q, target_t, soc0, balance, max
     st, a, b, simulations = feasible_p_range_reference(vehicle, section, q, target_t, max_steps, p_floor,
                                                        p_ceil, p_tol, max_iter)
     if st != SEARCH_OK:
-        return st, a, length, 0.0, math.nan, math.nan, soc0, 0.0, simulations, 0
+        return SearchResult(st, a, length, 0.0, math.nan, math.nan, soc0, 0.0, simulations, 0)
 
     def fuel_at(p):
         """(fuel, s_cr, x, time, soc_end, recuperated) at p_va = p."""
@@ -1954,7 +1957,7 @@ def optimise_section_reference(vehicle, section, q, target_t, soc0, balance, max
         status = SEARCH_INFEASIBLE
         if balance and abs(t - target_t) <= t_tol:
             status = SEARCH_SOC_LOW if soc_end < soc0 else SEARCH_SOC_HIGH
-    return status, best_p, s_cr, x, t, fuel, soc_end, recuperated, simulations, iterations
+    return SearchResult(status, best_p, s_cr, x, t, fuel, soc_end, recuperated, simulations, iterations)
 
 
 def optimise_braking_reference(vehicle, section, target_t, soc0, max_steps, p_floor, p_tol, q_tol, t_tol, x_tol,
@@ -1977,7 +1980,7 @@ def optimise_braking_reference(vehicle, section, target_t, soc0, max_steps, p_fl
 
     ok, st, t_full = fast_enough(1.0)
     if st != OK or t_full > target_t:
-        return SEARCH_INFEASIBLE, 1.0, 1.0, length, 0.0, t_full, math.inf, soc0, 0.0, simulations
+        return BrakingResult(SEARCH_INFEASIBLE, 1.0, 1.0, length, 0.0, t_full, math.inf, soc0, 0.0, simulations)
     too_soft, fast = p_floor, 1.0  # braking factors that miss / make the time
     if fast_enough(too_soft)[0]:
         fast = too_soft
@@ -1995,8 +1998,8 @@ def optimise_braking_reference(vehicle, section, target_t, soc0, max_steps, p_fl
         nonlocal simulations
         r = optimise_section_reference(vehicle, section, q, target_t, soc0, True, max_steps, p_floor, 1.0, p_tol,
                                        t_tol, x_tol, max_iter, soc_tol)
-        simulations += r[8]
-        return (r[5] if r[0] == SEARCH_OK else math.inf), r
+        simulations += r.simulations
+        return (r.cost if r.status == SEARCH_OK else math.inf), r
 
     _a, _b, (c, at_c), (d, at_d), _iterations = _golden_section(balanced_optimum, fast, 1.0, q_tol, max_iter)
     # full braking (Hybrid 1) is a candidate too: the search never does worse than it
@@ -2004,6 +2007,6 @@ def optimise_braking_reference(vehicle, section, target_t, soc0, max_steps, p_fl
     for q, at_q in ((c, at_c), (d, at_d)):
         if at_q[0] < fuel:
             q_best, (fuel, r) = q, at_q
-    status = SEARCH_OK if math.isfinite(fuel) else r[0]
-    _st, p_va, s_cr, x, t, _f, soc_end, recuperated = r[:8]
-    return status, q_best, p_va, s_cr, x, t, fuel, soc_end, recuperated, simulations
+    status = SEARCH_OK if math.isfinite(fuel) else r.status
+    return BrakingResult(status, q_best, r.p_va, r.s_cr_m, r.x, r.time_s, fuel, r.soc_end, r.recuperated_j,
+                         simulations)

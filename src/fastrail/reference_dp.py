@@ -3,8 +3,9 @@
 Same discrete problem as :mod:`fastrail.optimal_reference`, stated per stage and per pair of
 speed nodes without the kernel's flat arrays, shared rows or reach windows: every pair (j, k) is
 tried, so the twin also checks that the kernel's windows drop no feasible transition. The model
-tables (full-load torque less auxiliaries, converter tables) come from ``pack_vehicle``, like
-``fastrail.reference``; every other number is derived here from the vehicle fields.
+tables (full-load torque less auxiliaries, converter tables) and the engine and transmission
+records come from ``pack_vehicle`` (read by name, ``kernels.params``), like ``fastrail.reference``;
+every other number is derived here from the vehicle fields.
 ``tests/test_dp.py`` holds kernel and twin equal on small grids. Use only with small grids.
 """
 
@@ -13,7 +14,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .kernels import layout as L
 from .packing import pack_vehicle
 from .vehicle import GRAVITY_M_S2, SimpleVehicle
 
@@ -109,44 +109,48 @@ class DieselModel:
     def __init__(self, vehicle):
         self.veh = vehicle
         packed = pack_vehicle(vehicle)
-        self.vp, _, _, _, self.av_t, self.ct_t, self.c_tr, self.c_trl, _ = packed[:9]
+        self.eng, self.tr = packed.engine, packed.transmission  # the kernel's scalars, read by name
+        self.adhesion_force_n = packed.body.adhesion_force_max_n
+        self.av_t, self.ct_t = packed.available_torque_nm, packed.converter_turbine_torque_nm
+        self.c_tr, self.c_trl = packed.converter_torque_ratio, packed.converter_tr_capacity
         g = vehicle.gearbox
         self.turbine_per_speed = [vehicle.axle_ratio * r / vehicle.wheel_radius_m for r in g.ratios]
         self.force_per_torque = [r * eta * vehicle.axle_ratio * vehicle.axle_efficiency / vehicle.wheel_radius_m
                                  for r, eta in zip(g.ratios, g.efficiencies)]
-        vp = self.vp
-        self.w_idle, self.w_max, self.w_lock = vp[L.W_IDLE], vp[L.W_MAX], vp[L.W_LOCK]
+        eng = self.eng
+        self.w_idle, self.w_max = eng.idle_speed_rad_s, eng.max_speed_rad_s
+        self.w_lock = self.tr.lockup_turbine_speed_rad_s
 
     def engine_fuel_rate(self, w_e, t_pump):
-        vp = self.vp
-        p_engine = (t_pump * w_e + vp[L.PAUX]) / (1.0 - vp[L.PM])  # eq. (1)
-        friction = (vp[L.FRIC0] + vp[L.FRIC1] * w_e) * w_e
-        return self.veh.n_units * vp[L.FUEL_K] * (p_engine + friction)
+        eng = self.eng
+        p_engine = (t_pump * w_e + eng.aux_power_w) / (1.0 - eng.aux_cooling_share)  # eq. (1)
+        friction = (eng.friction_nm + eng.friction_nm_s_rad * w_e) * w_e
+        return self.veh.n_units * eng.fuel_k_kg_j * (p_engine + friction)
 
     def idle_rate(self):
         return self.engine_fuel_rate(self.w_idle, 0.0)
 
     def gear_options(self, f, v):
         """(rate, gear) of every gear able to give wheel force f at speed v."""
-        vp, n = self.vp, self.veh.n_units
+        eng, tr, n = self.eng, self.tr, self.veh.n_units
         out = []
         for g, (kw, kf) in enumerate(zip(self.turbine_per_speed, self.force_per_torque)):
             w_t = kw * v
             converter = g == 0 and w_t < self.w_lock
             if converter:
-                t_in = lookup(w_t, vp[L.CT_INV_DX], self.ct_t)
+                t_in = lookup(w_t, tr.converter_torque_inv_step_s_rad, self.ct_t)
             elif self.w_idle <= w_t <= self.w_max:
-                t_in = min(max(lookup(w_t, vp[L.TQ_INV_DX], self.av_t), 0.0), vp[L.T_IN_MAX])
+                t_in = min(max(lookup(w_t, eng.full_load_inv_step_s_rad, self.av_t), 0.0), tr.input_torque_max_nm)
             else:
                 continue
-            if f > min(vp[L.FADH], n * t_in * kf) * (1.0 + 1e-12):
+            if f > min(self.adhesion_force_n, n * t_in * kf) * (1.0 + 1e-12):
                 continue
             t_turbine = f / (n * kf)
             if converter:
-                cy_inv = vp[L.CY_INV_DX]
+                cy_inv = tr.converter_y_inv_step
                 y = w_t / math.sqrt(t_turbine)
                 if y >= (self.c_tr.size - 1) / cy_inv:
-                    w_e, t_pump = w_t / vp[L.NU_CAP], t_turbine / self.c_tr[-1]
+                    w_e, t_pump = w_t / tr.converter_speed_ratio_max, t_turbine / self.c_tr[-1]
                 else:
                     w_e = math.sqrt(t_turbine / lookup(y, cy_inv, self.c_trl))
                     t_pump = t_turbine / lookup(y, cy_inv, self.c_tr)

@@ -201,28 +201,28 @@ def journey_summary(vehicle, track, reserve, braking, settings):
     standing = vehicle.replace(mg_enabled=False) if isinstance(vehicle, HybridVehicle) else vehicle
     fast_dwell_fuel = idle_fuel_rate_kg_s(standing) * dwell
     for sec, row in zip(track.sections, rows):
-        if row[1] != 0:
+        if row.status != 0:
             raise InfeasibleError(f"subsection {sec.index} ({sec.origin} -> {sec.destination}): search status "
-                                  f"{row[1]} (time or SOC balance cannot be met)")
+                                  f"{row.status} (time or SOC balance cannot be met)")
     simple = isinstance(vehicle, SimpleVehicle)
     density = 1.0 if simple else vehicle.fuel_density_kg_l
-    fuel = (sum(r[7] for r in rows) + dwell_fuel) / density
+    fuel = (sum(r.cost for r in rows) + dwell_fuel) / density
     fuel_fast = (sum(f for _, f in fastest) + fast_dwell_fuel) / density
     to_kwh = 1.0 / 3.6e6 if simple else 1.0  # the simple vehicle's "fuel" is energy [J]
     nan = float("nan")
     return {
         "fuel_l": nan if simple else fuel,  # not applicable: the simple vehicle's cost is energy
         "energy_kwh": fuel * to_kwh if simple else fuel * density * vehicle.engine.fuel_lhv_j_kg / 3.6e6,
-        "time_s": sum(r[6] for r in rows) + dwell,
+        "time_s": sum(r.time_s for r in rows) + dwell,
         "fuel_time_optimal_l": nan if simple else fuel_fast,
         "time_time_optimal_s": sum(t for t, _ in fastest) + dwell,
         "saving_pct": 100.0 * (1.0 - fuel / fuel_fast),
         "distance_m": track.journey_length_m,
-        "section_fuel_l": [r[7] / density for r in rows],
-        "section_time_s": [r[6] for r in rows],
-        "section_p_va": [r[2] for r in rows],
-        "section_x": [r[4] for r in rows],
-        "section_q": [r[5] for r in rows],
+        "section_fuel_l": [r.cost / density for r in rows],
+        "section_time_s": [r.time_s for r in rows],
+        "section_p_va": [r.p_va for r in rows],
+        "section_x": [r.x for r in rows],
+        "section_q": [r.q for r in rows],
     }
 
 

@@ -25,31 +25,7 @@ import math
 import numpy as np
 
 from .._jit import jit, jit_inline
-from ..codes import KIND_HYDRO
-from .layout import (
-    AMAX,
-    BDEC,
-    CT_INV_DX,
-    CY_INV_DX,
-    EFF,
-    FADH,
-    FCAP,
-    FRIC0,
-    FRIC1,
-    FUEL_K,
-    KIND,
-    NU_CAP,
-    NUNITS,
-    PAUX,
-    PCAP,
-    PM,
-    REGEN,
-    T_IN_MAX,
-    TQ_INV_DX,
-    W_IDLE,
-    W_LOCK,
-    W_MAX,
-)
+from .families import FAMILY_HYDRO, family_of
 from .powertrain import clamp_input_torque, engine_power, fuel_rate, pump_point, simple_force_max, table
 
 INF = np.inf
@@ -57,14 +33,14 @@ KERNEL_STEP_S = 1.0  # the step of kernels.section: its traction limit lags the 
 
 
 @jit_inline
-def diesel_rate(f, v, vp, kw, kf, tq_t, av_t, ct_t, c_tr, c_trl):
+def diesel_rate(f, v, body, eng, tr, kw, kf, av_t, ct_t, c_tr, c_trl):
     """(fuel rate of the whole vehicle [kg/s], gear) giving wheel force ``f`` > 0 at speed ``v``
-    in the cheapest gear able to (inf, -1 if none): the step kernel's traction branch per gear."""
-    n_units = vp[NUNITS]
-    w_idle, w_max = vp[W_IDLE], vp[W_MAX]
-    w_lock, nu_cap = vp[W_LOCK], vp[NU_CAP]
-    p_aux, p_m = vp[PAUX], vp[PM]
-    cy_inv = vp[CY_INV_DX]
+    in the cheapest gear able to (inf, -1 if none): the step kernel's traction branch per gear.
+    ``body``, ``eng``, ``tr``: the vehicle record's sub-records; the tables its arrays."""
+    n_units = body.n_units
+    w_idle, w_max = eng.idle_speed_rad_s, eng.max_speed_rad_s
+    w_lock = tr.lockup_turbine_speed_rad_s
+    cy_inv = tr.converter_y_inv_step
     cy_end = c_tr.shape[0] - 1
     y_max = cy_end / cy_inv
     best = INF
@@ -73,23 +49,24 @@ def diesel_rate(f, v, vp, kw, kf, tq_t, av_t, ct_t, c_tr, c_trl):
         w_t = kw[g] * v
         conv = g == 0 and w_t < w_lock
         if conv:
-            t_in = table(w_t, vp[CT_INV_DX], ct_t)
+            t_in = table(w_t, tr.converter_torque_inv_step_s_rad, ct_t)
         else:
             # a locked gear turns the engine at w_t: between idle (no slipping clutch) and maximum
             if w_t < w_idle or w_t > w_max:
                 continue
-            t_in = clamp_input_torque(table(w_t, vp[TQ_INV_DX], av_t), w_t, w_max, vp[T_IN_MAX])
-        if f > min(vp[FADH], n_units * t_in * kf[g]) * (1.0 + 1e-12):  # at full load up to rounding
+            t_in = clamp_input_torque(table(w_t, eng.full_load_inv_step_s_rad, av_t), w_t, w_max,
+                                      tr.input_torque_max_nm)
+        if f > min(body.adhesion_force_max_n, n_units * t_in * kf[g]) * (1.0 + 1e-12):  # at full load up to rounding
             continue
         t_t = f / (n_units * kf[g])
         if conv:
-            w_e, t_p = pump_point(t_t, w_t, y_max, nu_cap, cy_inv, c_tr, c_trl)
+            w_e, t_p = pump_point(t_t, w_t, y_max, tr.converter_speed_ratio_max, cy_inv, c_tr, c_trl)
         else:
             w_e = w_t
             t_p = t_t
         w_e = max(w_e, w_idle)
-        p_e = engine_power(t_p, w_e, p_aux, p_m)
-        rate = n_units * fuel_rate(vp[FUEL_K], vp[FRIC0], vp[FRIC1], w_e, p_e)
+        p_e = engine_power(t_p, w_e, eng)
+        rate = n_units * fuel_rate(eng, w_e, p_e)
         if rate < best:
             best = rate
             best_g = g
@@ -97,33 +74,36 @@ def diesel_rate(f, v, vp, kw, kf, tq_t, av_t, ct_t, c_tr, c_trl):
 
 
 @jit_inline
-def diesel_force_max(v, vp, kw, kf, av_t, ct_t):
+def diesel_force_max(v, body, eng, tr, kw, kf, av_t, ct_t):
     """Largest wheel force of the vehicle at speed ``v`` in any gear :func:`diesel_rate` may use [N]."""
-    w_idle, w_max = vp[W_IDLE], vp[W_MAX]
+    w_idle, w_max = eng.idle_speed_rad_s, eng.max_speed_rad_s
     best = 0.0
     for g in range(kw.shape[0]):
         w_t = kw[g] * v
-        if g == 0 and w_t < vp[W_LOCK]:
-            t_in = table(w_t, vp[CT_INV_DX], ct_t)
+        if g == 0 and w_t < tr.lockup_turbine_speed_rad_s:
+            t_in = table(w_t, tr.converter_torque_inv_step_s_rad, ct_t)
         elif w_t < w_idle or w_t > w_max:
             continue
         else:
-            t_in = clamp_input_torque(table(w_t, vp[TQ_INV_DX], av_t), w_t, w_max, vp[T_IN_MAX])
-        best = max(best, min(vp[FADH], vp[NUNITS] * t_in * kf[g]))
+            t_in = clamp_input_torque(table(w_t, eng.full_load_inv_step_s_rad, av_t), w_t, w_max,
+                                      tr.input_torque_max_nm)
+        best = max(best, min(body.adhesion_force_max_n, body.n_units * t_in * kf[g]))
     return best
 
 
 @jit
 def traction_envelope(veh, v):
     """Traction force limit [N] at each speed of ``v`` (the simple vehicle's cap, or the diesel's
-    best gear)."""
-    vp, kw, kf, tq_t, av_t, ct_t, c_tr, c_trl, ocv_t = veh[0], veh[1], veh[2], veh[3], veh[4], veh[5], veh[6], veh[7], veh[8]
+    best gear); ``veh`` a vehicle record (``kernels.params``)."""
+    body, eng, tr, drv = veh.body, veh.engine, veh.transmission, veh.drive
+    kw, kf, av_t, ct_t = veh.gear_turbine_speed, veh.gear_wheel_force, veh.available_torque_nm, \
+        veh.converter_turbine_torque_nm
     out = np.empty(v.shape[0])
     for i in range(v.shape[0]):
-        if int(vp[KIND]) == KIND_HYDRO:
-            out[i] = diesel_force_max(v[i], vp, kw, kf, av_t, ct_t)
+        if family_of(veh) >= FAMILY_HYDRO:
+            out[i] = diesel_force_max(v[i], body, eng, tr, kw, kf, av_t, ct_t)
         else:
-            out[i] = simple_force_max(vp[FCAP], vp[PCAP], v[i])
+            out[i] = simple_force_max(drv.force_max_n, drv.power_max_w, v[i])
     return out
 
 
@@ -141,14 +121,16 @@ def transition_fuel(veh, f_static, ds, a, dt, vm, f_dyn, out, gear):
     its step-start speed, up to 1 s earlier, and the DP must not be stricter than the heuristic.
     The simple vehicle's limit, falling with speed, is taken at that speed.
     """
-    vp, kw, kf, tq_t, av_t, ct_t, c_tr, c_trl, ocv_t = veh[0], veh[1], veh[2], veh[3], veh[4], veh[5], veh[6], veh[7], veh[8]
-    hydro = int(vp[KIND]) == KIND_HYDRO
-    amax, bdec = vp[AMAX], vp[BDEC]
+    body, eng, tr, drv = veh.body, veh.engine, veh.transmission, veh.drive
+    kw, kf, av_t, ct_t = veh.gear_turbine_speed, veh.gear_wheel_force, veh.available_torque_nm, \
+        veh.converter_turbine_torque_nm
+    c_tr, c_trl = veh.converter_torque_ratio, veh.converter_tr_capacity
+    hydro = family_of(veh) >= FAMILY_HYDRO
+    amax, bdec = body.accel_max_m_s2, body.brake_decel_m_s2
     idle_rate = 0.0
     if hydro:
-        w_idle = vp[W_IDLE]
-        idle_rate = vp[NUNITS] * fuel_rate(vp[FUEL_K], vp[FRIC0], vp[FRIC1], w_idle,
-                                           engine_power(0.0, w_idle, vp[PAUX], vp[PM]))
+        w_idle = eng.idle_speed_rad_s
+        idle_rate = body.n_units * fuel_rate(eng, w_idle, engine_power(0.0, w_idle, eng))
     for t in range(a.shape[0]):
         f = f_dyn[t] + f_static
         cost = INF
@@ -160,14 +142,14 @@ def transition_fuel(veh, f_static, ds, a, dt, vm, f_dyn, out, gear):
                     # counts (the step kernel takes it at the step-start speed, up to 1 s before)
                     v_lo = max(vm[t] - 0.5 * abs(a[t]) * dt[t], vm[t] - abs(a[t]) * KERNEL_STEP_S)
                     if hydro:
-                        rate, g = diesel_rate(f, vm[t], vp, kw, kf, tq_t, av_t, ct_t, c_tr, c_trl)
+                        rate, g = diesel_rate(f, vm[t], body, eng, tr, kw, kf, av_t, ct_t, c_tr, c_trl)
                         if g < 0:
-                            rate, g = diesel_rate(f, v_lo, vp, kw, kf, tq_t, av_t, ct_t, c_tr, c_trl)
+                            rate, g = diesel_rate(f, v_lo, body, eng, tr, kw, kf, av_t, ct_t, c_tr, c_trl)
                         cost = rate * dt[t]
-                    elif f <= simple_force_max(vp[FCAP], vp[PCAP], v_lo) * (1.0 + 1e-12):
-                        cost = f * ds / vp[EFF]
+                    elif f <= simple_force_max(drv.force_max_n, drv.power_max_w, v_lo) * (1.0 + 1e-12):
+                        cost = f * ds / drv.efficiency
             elif a[t] >= -bdec:
-                cost = idle_rate * dt[t] if hydro else vp[REGEN] * f * ds
+                cost = idle_rate * dt[t] if hydro else drv.regen_share * f * ds
         out[t] = cost
         gear[t] = g
 

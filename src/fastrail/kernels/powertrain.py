@@ -36,10 +36,11 @@ def clamp_input_torque(t, w_e, w_max, t_in_max):
 
 
 @jit
-def shift(gear, n_gears, w_t, load, up_part, up_full, dn_part, dn_full):
-    """One shift at most from the previous step's gear, decided on input speed and previous load."""
-    up = up_part + load * (up_full - up_part)
-    dn = dn_part + load * (dn_full - dn_part)
+def shift(gear, n_gears, w_t, load, tr):
+    """One shift at most from the previous step's gear, decided on input speed and previous load
+    (``tr`` the :class:`~fastrail.kernels.params.Transmission`)."""
+    up = tr.upshift_part_rad_s + load * (tr.upshift_full_rad_s - tr.upshift_part_rad_s)
+    dn = tr.downshift_part_rad_s + load * (tr.downshift_full_rad_s - tr.downshift_part_rad_s)
     if gear < n_gears - 1 and w_t >= up:
         return gear + 1
     if gear > 0 and w_t < dn:
@@ -56,19 +57,19 @@ def simple_force_max(f_cap, p_cap, v):
 
 
 @jit
-def engine_power(t_p, w_e, p_aux, p_m):
+def engine_power(t_p, w_e, eng):
     """Engine shaft power [W] feeding gearbox input power t_p * w_e and the auxiliaries of eq. (1):
-    P_ICE = P_in + P_aux,c + p_m P_ICE."""
-    return (t_p * w_e + p_aux) / (1.0 - p_m)
+    P_ICE = P_in + P_aux,c + p_m P_ICE (``eng`` the :class:`~fastrail.kernels.params.Engine`)."""
+    return (t_p * w_e + eng.aux_power_w) / (1.0 - eng.aux_cooling_share)
 
 
 @jit
-def fuel_rate(fuel_k, fric0, fric1, w_e, p_e):
-    """Fuel mass flow [kg/s] of one engine at speed ``w_e`` delivering shaft power ``p_e``.
+def fuel_rate(eng, w_e, p_e):
+    """Fuel mass flow [kg/s] of one engine ``eng`` at speed ``w_e`` delivering shaft power ``p_e``.
 
     Willans form: indicated power = shaft power + friction power (fmep rising with speed).
     """
-    return fuel_k * (p_e + (fric0 + fric1 * w_e) * w_e)
+    return eng.fuel_k_kg_j * (p_e + (eng.friction_nm + eng.friction_nm_s_rad * w_e) * w_e)
 
 
 # --- parallel hybrid: motor/generator, current converter, battery (all scalar)
@@ -126,32 +127,35 @@ def battery_current(p_batt, u0, r):
 
 
 @jit
-def battery_window(soc, u0, tau, q_as, r, soc_min, soc_max, p_ch, p_dis, i_ch, i_dis):
-    """Terminal power range [W] the battery allows over a phase of ``tau`` s: power and current
+def battery_window(soc, u0, tau, bat):
+    """Terminal power range [W] the battery ``bat`` allows over a phase of ``tau`` s: power and current
     limits, and no current that would carry the SOC out of its window within the phase."""
-    i_hi = min(i_dis, max(soc - soc_min, 0.0) * q_as / tau)
-    i_lo = -min(i_ch, max(soc_max - soc, 0.0) * q_as / tau)
-    return max(-p_ch, u0 * i_lo - r * i_lo * i_lo), min(p_dis, u0 * i_hi - r * i_hi * i_hi)
+    q_as, r = bat.capacity_as, bat.resistance_ohm
+    i_hi = min(bat.current_discharge_max_a, max(soc - bat.soc_min, 0.0) * q_as / tau)
+    i_lo = -min(bat.current_charge_max_a, max(bat.soc_max - soc, 0.0) * q_as / tau)
+    return (max(-bat.power_charge_max_w, u0 * i_lo - r * i_lo * i_lo),
+            min(bat.power_discharge_max_w, u0 * i_hi - r * i_hi * i_hi))
 
 
 @jit
-def mg_chain(p_mg, w, engaged, p_aux_el, kcu, kfe, p0, eta_conv):
-    """(P_el, P_dc, P_batt) for M/G mechanical power ``p_mg`` at speed ``w`` (engaged or not)."""
-    p_el = mg_electric(p_mg, w, kcu, kfe, p0) if engaged else 0.0
-    p_dc = dc_power(p_el, eta_conv)
-    return p_el, p_dc, p_dc + p_aux_el
+def mg_chain(p_mg, w, engaged, mg):
+    """(P_el, P_dc, P_batt) for M/G ``mg`` at mechanical power ``p_mg`` and speed ``w`` (engaged or not)."""
+    p_el = mg_electric(p_mg, w, mg.loss_copper_w_per_nm2, mg.loss_iron_w_s, mg.loss_constant_w) if engaged else 0.0
+    p_dc = dc_power(p_el, mg.converter_efficiency)
+    return p_el, p_dc, p_dc + mg.aux_electric_w
 
 
 @jit
-def mg_for_battery(p_batt, w, p_aux_el, kcu, kfe, p0, eta_conv):
-    """M/G mechanical power that makes the battery terminal power ``p_batt``."""
-    return mg_mech_for_electric(el_for_dc(p_batt - p_aux_el, eta_conv), w, kcu, kfe, p0)
+def mg_for_battery(p_batt, w, mg):
+    """Mechanical power of the M/G ``mg`` that makes the battery terminal power ``p_batt``."""
+    return mg_mech_for_electric(el_for_dc(p_batt - mg.aux_electric_w, mg.converter_efficiency), w,
+                                mg.loss_copper_w_per_nm2, mg.loss_iron_w_s, mg.loss_constant_w)
 
 
 @jit
-def hybrid_power(p_mg_req, w, coupled, soc, tau, u0, t_max, p_max, w_max, kcu, kfe, p0, eta_conv,
-                 p_aux_el, q_as, r, soc_min, soc_max, p_ch, p_dis, i_ch, i_dis):
-    """One phase of the electric path: (P_mg, P_el, P_dc, P_batt, I, M/G on).
+def hybrid_power(p_mg_req, w, coupled, soc, tau, u0, mg, bat):
+    """One phase of the electric path of M/G ``mg`` and battery ``bat``: (P_mg, P_el, P_dc, P_batt, I,
+    M/G on).
 
     ``coupled``: the M/G turns at ``w`` and is asked for ``p_mg_req`` (traction share or
     recuperation), limited by its torque and power. Otherwise it stands by, decoupled, and the
@@ -159,19 +163,19 @@ def hybrid_power(p_mg_req, w, coupled, soc, tau, u0, t_max, p_max, w_max, kcu, k
     then the engine drives the M/G at ``w`` to feed them. Last, the battery's power, current and SOC
     window over the phase cap the M/G power (the rest goes to the engine or the friction brake).
     """
-    pb_lo, pb_hi = battery_window(soc, u0, tau, q_as, r, soc_min, soc_max, p_ch, p_dis, i_ch, i_dis)
-    t_lim = mg_torque_limit(w, t_max, p_max, w_max)
+    pb_lo, pb_hi = battery_window(soc, u0, tau, bat)
+    t_lim = mg_torque_limit(w, mg.torque_max_nm, mg.power_max_w, mg.speed_max_rad_s)
     p_mg = min(max(p_mg_req, -t_lim * w), t_lim * w) if coupled else 0.0
     on = coupled
-    p_el, p_dc, p_batt = mg_chain(p_mg, w, on, p_aux_el, kcu, kfe, p0, eta_conv)
+    p_el, p_dc, p_batt = mg_chain(p_mg, w, on, mg)
     if p_batt > pb_hi or p_batt < pb_lo:
         if not coupled and p_batt > pb_hi:
             on = True
         if on:
             target = min(max(p_batt, pb_lo), pb_hi)
-            p_mg = min(max(mg_for_battery(target, w, p_aux_el, kcu, kfe, p0, eta_conv), -t_lim * w), t_lim * w)
-            p_el, p_dc, p_batt = mg_chain(p_mg, w, True, p_aux_el, kcu, kfe, p0, eta_conv)
-    return p_mg, p_el, p_dc, p_batt, battery_current(p_batt, u0, r), on
+            p_mg = min(max(mg_for_battery(target, w, mg), -t_lim * w), t_lim * w)
+            p_el, p_dc, p_batt = mg_chain(p_mg, w, True, mg)
+    return p_mg, p_el, p_dc, p_batt, battery_current(p_batt, u0, bat.resistance_ohm), on
 
 
 # --- ECMS (equivalent consumption minimisation) in a traction phase, per propulsion unit
@@ -205,18 +209,17 @@ def ecms_stationary(a, c, eta_k, price, s_eq, u0, r, p_aux_el):
 
 
 @jit
-def ecms_cost(p_mg, p_shaft, w, s_eq, u0, r, c2_eta, inv_c1, p_aux, inv_1mpm, fuel_k, fric0, fric1, p_aux_el,
-              kcu, kfe, p0, eta_conv):
+def ecms_cost(p_mg, p_shaft, w, s_eq, u0, inv_c1, inv_1mpm, eng, mg, bat):
     """J [kg/s] of one unit with the M/G at ``p_mg`` and the engine running for the rest."""
+    c2_eta = mg.clutch_mg_efficiency
     d = p_mg * c2_eta if p_mg > 0.0 else p_mg / c2_eta
-    fuel = fuel_rate(fuel_k, fric0, fric1, w, ((p_shaft - d) * inv_c1 + p_aux) * inv_1mpm)
-    p_batt = mg_chain(p_mg, w, True, p_aux_el, kcu, kfe, p0, eta_conv)[2]
-    return fuel + s_eq * u0 * battery_current(p_batt, u0, r)
+    fuel = fuel_rate(eng, w, ((p_shaft - d) * inv_c1 + eng.aux_power_w) * inv_1mpm)
+    p_batt = mg_chain(p_mg, w, True, mg)[2]
+    return fuel + s_eq * u0 * battery_current(p_batt, u0, bat.resistance_ohm)
 
 
 @jit
-def ecms_share(p_shaft, w, cap, s_eq, pb_lo, pb_hi, u0, r, t_max, p_max, w_max, kcu, kfe, p0, eta_conv, p_aux_el,
-               c2_eta, inv_c1, p_aux, inv_1mpm, fuel_k, fric0, fric1, idle_unit):
+def ecms_share(p_shaft, w, cap, s_eq, pb_lo, pb_hi, u0, inv_c1, inv_1mpm, idle_unit, eng, mg, bat):
     """ECMS in a traction phase: (shaft power [W] the M/G delivers (< 0: takes) with the engine
     running, share w [-] of the phase run pure electric instead).
 
@@ -225,12 +228,16 @@ def ecms_share(p_shaft, w, cap, s_eq, pb_lo, pb_hi, u0, r, t_max, p_max, w_max, 
     power (the battery window wins where both cannot hold: SOC floor). Candidates: the stationary
     point of each convex piece clipped to it and to the feasible range, and pure electric.
     ``pb_lo``, ``pb_hi``: the battery's terminal power range over the phase (:func:`battery_window`).
-    At most 30 arguments: CPython passes more as *args, which Numba cannot inline.
+    ``inv_c1``, ``inv_1mpm``: 1 / clutch C1's efficiency and 1 / (1 - p_m); ``idle_unit`` the idle fuel
+    flow of one engine [kg/s].
     """
-    t_lim = mg_torque_limit(w, t_max, p_max, w_max) * w
+    c2_eta, eta_conv = mg.clutch_mg_efficiency, mg.converter_efficiency
+    kcu, kfe, p0 = mg.loss_copper_w_per_nm2, mg.loss_iron_w_s, mg.loss_constant_w
+    r, p_aux_el, fuel_k = bat.resistance_ohm, mg.aux_electric_w, eng.fuel_k_kg_j
+    t_lim = mg_torque_limit(w, mg.torque_max_nm, mg.power_max_w, mg.speed_max_rad_s) * w
     e_hi = p_shaft / c2_eta
-    hi = min(e_hi, mg_for_battery(pb_hi, w, p_aux_el, kcu, kfe, p0, eta_conv))
-    lo = max(min(0.0, (p_shaft - cap) * c2_eta), mg_for_battery(pb_lo, w, p_aux_el, kcu, kfe, p0, eta_conv))
+    hi = min(e_hi, mg_for_battery(pb_hi, w, mg))
+    lo = max(min(0.0, (p_shaft - cap) * c2_eta), mg_for_battery(pb_lo, w, mg))
     lo = min(lo, hi)
     lo = min(max(lo, -t_lim), t_lim)
     hi = min(max(hi, -t_lim), t_lim)
@@ -243,12 +250,9 @@ def ecms_share(p_shaft, w, cap, s_eq, pb_lo, pb_hi, u0, r, t_max, p_max, w_max, 
     p2 = min(max(min(max(ecms_stationary(a, c, inv_eta, price_gen, s_eq, u0, r, p_aux_el), p_z), 0.0), lo), hi)
     p3 = min(max(max(ecms_stationary(a, c, inv_eta, price_gen * c2_eta * c2_eta, s_eq, u0, r, p_aux_el), 0.0),
                  lo), hi)
-    j1 = ecms_cost(p1, p_shaft, w, s_eq, u0, r, c2_eta, inv_c1, p_aux, inv_1mpm, fuel_k, fric0, fric1, p_aux_el,
-                   kcu, kfe, p0, eta_conv)
-    j2 = ecms_cost(p2, p_shaft, w, s_eq, u0, r, c2_eta, inv_c1, p_aux, inv_1mpm, fuel_k, fric0, fric1, p_aux_el,
-                   kcu, kfe, p0, eta_conv)
-    j3 = ecms_cost(p3, p_shaft, w, s_eq, u0, r, c2_eta, inv_c1, p_aux, inv_1mpm, fuel_k, fric0, fric1, p_aux_el,
-                   kcu, kfe, p0, eta_conv)
+    j1 = ecms_cost(p1, p_shaft, w, s_eq, u0, inv_c1, inv_1mpm, eng, mg, bat)
+    j2 = ecms_cost(p2, p_shaft, w, s_eq, u0, inv_c1, inv_1mpm, eng, mg, bat)
+    j3 = ecms_cost(p3, p_shaft, w, s_eq, u0, inv_c1, inv_1mpm, eng, mg, bat)
     # motoring (or no M/G power) first; a piece wins only by more than rounding, so that a tie of
     # practically equal costs (e.g. a charge of 1e-11 W against none) is decided the same way always
     eps = ECMS_TIE_EPS * idle_unit
@@ -263,7 +267,7 @@ def ecms_share(p_shaft, w, cap, s_eq, pb_lo, pb_hi, u0, r, t_max, p_max, w_max, 
     # pure electric (C1 open, the engine idles) for the share w of the phase: 1 where it is cheaper by
     # more than half the tie band, 0 where dearer, linear in between -- time sharing at the tie, so that
     # the SOC at the end moves continuously with s and can be balanced
-    p_batt = mg_chain(e_hi, w, True, p_aux_el, kcu, kfe, p0, eta_conv)[2]
+    p_batt = mg_chain(e_hi, w, True, mg)[2]
     j_pe = idle_unit + s_eq * u0 * battery_current(p_batt, u0, r)
     return share, min(max(0.5 + (j_best - j_pe) / (ECMS_TIE_BAND * idle_unit), 0.0), 1.0)
 

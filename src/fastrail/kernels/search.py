@@ -1,7 +1,9 @@
 """Compiled searches of one subsection: s_cr by bisection, p_va by golden section (paper eq. 7).
 
-They never raise: each returns a status code of ``fastrail.codes`` that the Python layer turns
-into a message. Keeping the nested searches in compiled code avoids ~10^3 Python calls per
+They never raise: each returns a named record (``kernels.params``: ``CruiseEnd``, ``PRange``,
+``Balance``, ``Evaluation``, ``SearchResult``, ``BrakingResult``) with a status code of
+``fastrail.codes`` that the Python layer turns into a message. Tolerances and caps come in one
+:class:`~fastrail.kernels.params.SearchLimits` record (``fastrail.packing.pack_limits``). Keeping the nested searches in compiled code avoids ~10^3 Python calls per
 subsection.
 """
 
@@ -18,64 +20,67 @@ from ..codes import (
     SEARCH_SOC_JUMP,
     SEARCH_SOC_LOW,
 )
+from .params import Balance, BrakingResult, CruiseEnd, Evaluation, PRange, SearchLimits, SearchResult
 from .section import run
 
 INV_PHI = (math.sqrt(5.0) - 1.0) / 2.0
 
 
 @jit
-def solve_cruise_end(veh, sec, length, p_va, q, target_t, max_steps, t_tol, x_tol, max_iter, x=0.0, soc0=0.5):
-    """Cruise end s_cr [m] such that the running time equals ``target_t`` (bisection).
+def solve_cruise_end(veh, sec, length, p_va, q, target_t, lim, x=0.0, soc0=0.5):
+    """Cruise end s_cr [m] such that the running time equals ``target_t`` (bisection to ``lim.t_tol``
+    or a bracket of ``lim.s_cr_tol_m``).
 
-    Time falls as s_cr grows (coasting later). Returns (status, s_cr, time, fuel, simulations).
+    Time falls as s_cr grows (coasting later). Returns a ``CruiseEnd``.
     SEARCH_INFEASIBLE: even without coasting the run is slower than the target;
     SEARCH_EARLY: even coasting from the end of the acceleration it arrives before the target.
     """
-    st, t_fast, f_fast = run(veh, sec, length, p_va, length, q, x, soc0, max_steps)[:3]
-    if st != OK:
-        return SEARCH_SIM_FAILED, length, t_fast, f_fast, 1
-    if t_fast > target_t + t_tol:
-        return SEARCH_INFEASIBLE, length, t_fast, f_fast, 1
-    if t_fast >= target_t - t_tol:
-        return SEARCH_OK, length, t_fast, f_fast, 1
-    st, t_slow, f_slow = run(veh, sec, length, p_va, 0.0, q, x, soc0, max_steps)[:3]
-    if st != OK:
-        return SEARCH_SIM_FAILED, 0.0, t_slow, f_slow, 2
-    if t_slow < target_t - t_tol:
-        return SEARCH_EARLY, 0.0, t_slow, f_slow, 2
+    max_steps, t_tol = lim.max_steps, lim.t_tol
+    r = run(veh, sec, length, p_va, length, q, x, soc0, max_steps)
+    if r.status != OK:
+        return CruiseEnd(SEARCH_SIM_FAILED, length, r.time_s, r.cost, 1)
+    if r.time_s > target_t + t_tol:
+        return CruiseEnd(SEARCH_INFEASIBLE, length, r.time_s, r.cost, 1)
+    if r.time_s >= target_t - t_tol:
+        return CruiseEnd(SEARCH_OK, length, r.time_s, r.cost, 1)
+    r = run(veh, sec, length, p_va, 0.0, q, x, soc0, max_steps)
+    if r.status != OK:
+        return CruiseEnd(SEARCH_SIM_FAILED, 0.0, r.time_s, r.cost, 2)
+    if r.time_s < target_t - t_tol:
+        return CruiseEnd(SEARCH_EARLY, 0.0, r.time_s, r.cost, 2)
     lo = 0.0  # slow side: time >= target
     hi = length  # fast side: time <= target
-    best_x, best_t, best_f = 0.0, t_slow, f_slow
+    best_x, best_t, best_f = 0.0, r.time_s, r.cost
     n = 2
-    for _ in range(max_iter):
+    for _ in range(lim.max_iter):
         mid = 0.5 * (lo + hi)
-        st, t_mid, f_mid = run(veh, sec, length, p_va, mid, q, x, soc0, max_steps)[:3]
+        r = run(veh, sec, length, p_va, mid, q, x, soc0, max_steps)
         n += 1
-        if st != OK:
-            return SEARCH_SIM_FAILED, mid, t_mid, f_mid, n
-        if abs(t_mid - target_t) < abs(best_t - target_t):
-            best_x, best_t, best_f = mid, t_mid, f_mid
-        if abs(t_mid - target_t) <= t_tol:
+        if r.status != OK:
+            return CruiseEnd(SEARCH_SIM_FAILED, mid, r.time_s, r.cost, n)
+        if abs(r.time_s - target_t) < abs(best_t - target_t):
+            best_x, best_t, best_f = mid, r.time_s, r.cost
+        if abs(r.time_s - target_t) <= t_tol:
             break
-        if t_mid > target_t:
+        if r.time_s > target_t:
             lo = mid
         else:
             hi = mid
-        if hi - lo <= x_tol:
+        if hi - lo <= lim.s_cr_tol_m:
             break
-    return SEARCH_OK, best_x, best_t, best_f, n
+    return CruiseEnd(SEARCH_OK, best_x, best_t, best_f, n)
 
 
 @jit
 def _no_coast_time(veh, sec, length, p_va, q, max_steps):
-    st, t = run(veh, sec, length, p_va, length, q, 0.0, 0.5, max_steps)[:2]
-    return st, t
+    r = run(veh, sec, length, p_va, length, q, 0.0, 0.5, max_steps)
+    return r.status, r.time_s
 
 
 @jit
 def _coast_at_once_time(veh, sec, length, p_va, q, max_steps):
-    st, t = run(veh, sec, length, p_va, 0.0, q, 0.0, 0.5, max_steps)[:2]
-    return st, t
+    r = run(veh, sec, length, p_va, 0.0, q, 0.0, 0.5, max_steps)
+    return r.status, r.time_s
 
 
 @jit
@@ -105,86 +110,94 @@ def _bisect_p(veh, sec, length, q, target_t, max_steps, lo, hi, coast, p_tol, ma
 
 
 @jit
-def feasible_p_range(veh, sec, length, q, target_t, max_steps, p_floor, p_ceil, p_tol, max_iter):
-    """[p_min, p_max]: the desired-speed fractions for which s_cr can meet ``target_t``.
+def feasible_p_range(veh, sec, length, q, target_t, lim):
+    """[p_min, p_max] within [``lim.p_floor``, ``lim.p_ceil``]: the desired-speed fractions for which
+    s_cr can meet ``target_t``.
 
     p_min: slowest v_d that still makes the time without coasting; p_max: fastest v_d for which
-    coasting right after the acceleration is not already too early.
-    Returns (status, p_min, p_max, simulations).
+    coasting right after the acceleration is not already too early. Returns a ``PRange``.
     """
+    max_steps, p_floor, p_ceil = lim.max_steps, lim.p_floor, lim.p_ceil
     st, t_ceil = _no_coast_time(veh, sec, length, p_ceil, q, max_steps)
     if st != OK:
-        return SEARCH_SIM_FAILED, p_ceil, p_ceil, 1
+        return PRange(SEARCH_SIM_FAILED, p_ceil, p_ceil, 1)
     if t_ceil > target_t:
-        return SEARCH_INFEASIBLE, p_ceil, p_ceil, 1
+        return PRange(SEARCH_INFEASIBLE, p_ceil, p_ceil, 1)
     n = 1
     st, t_floor = _no_coast_time(veh, sec, length, p_floor, q, max_steps)
     n += 1
     if st != OK:
-        return SEARCH_SIM_FAILED, p_floor, p_floor, n
+        return PRange(SEARCH_SIM_FAILED, p_floor, p_floor, n)
     if t_floor <= target_t:
         p_min = p_floor
     else:
         st, p_min, k = _bisect_p(veh, sec, length, q, target_t, max_steps, p_floor, p_ceil, False,
-                                 p_tol, max_iter)
+                                 lim.p_tol, lim.max_iter)
         n += k
         if st != OK:
-            return st, p_min, p_min, n
+            return PRange(st, p_min, p_min, n)
     st, t_c = _coast_at_once_time(veh, sec, length, p_ceil, q, max_steps)
     n += 1
     if st != OK:
-        return SEARCH_SIM_FAILED, p_min, p_ceil, n
+        return PRange(SEARCH_SIM_FAILED, p_min, p_ceil, n)
     if t_c >= target_t:
         p_max = p_ceil
     else:
         st, p_max, k = _bisect_p(veh, sec, length, q, target_t, max_steps, p_min, p_ceil, True,
-                                 p_tol, max_iter)
+                                 lim.p_tol, lim.max_iter)
         n += k
         if st != OK:
-            return st, p_min, p_max, n
+            return PRange(st, p_min, p_max, n)
         if p_max < p_min:
             p_max = p_min
-    return SEARCH_OK, p_min, p_max, n
+    return PRange(SEARCH_OK, p_min, p_max, n)
 
 
 @jit
-def balance_soc(veh, sec, length, p_va, s_cr, q, soc0, max_steps, soc_tol, x_tol, max_iter):
-    """Boosting factor x in [-1, 1] with SOC(end) = SOC(start): the paper's balance per subsection.
+def _balance(status, x, r, n):
+    return Balance(status, x, r.time_s, r.cost, r.soc_end, r.recuperated_j, n)
+
+
+@jit
+def balance_soc(veh, sec, length, p_va, s_cr, q, soc0, lim):
+    """Boosting factor x in [-1, 1] with SOC(end) = SOC(start) to ``lim.soc_tol`` (or an x bracket of
+    ``lim.x_tol``): the paper's balance per subsection.
 
     SOC(end) falls monotonically as x grows. A bracketed root search on [-1, 1]: false position
     with the Illinois correction, which keeps the bisection's guarantee (the bracket always holds
     the root) but needs ~6 simulations instead of ~20, because SOC(end) is close to linear in x.
-    Returns (status, x, time, fuel, soc_end, recuperated, simulations).
+    Returns a ``Balance``.
     """
+    max_steps, soc_tol = lim.max_steps, lim.soc_tol
     r = run(veh, sec, length, p_va, s_cr, q, -1.0, soc0, max_steps)
-    if r[0] != OK:
-        return SEARCH_SIM_FAILED, -1.0, r[1], r[2], r[7], r[8], 1
-    if r[7] < soc0 - soc_tol:
-        return SEARCH_SOC_LOW, -1.0, r[1], r[2], r[7], r[8], 1
-    if r[7] <= soc0 + soc_tol:
-        return SEARCH_OK, -1.0, r[1], r[2], r[7], r[8], 1
-    lo, f_lo = -1.0, r[7] - soc0  # f > 0: SOC ends too high, x too small
+    if r.status != OK:
+        return _balance(SEARCH_SIM_FAILED, -1.0, r, 1)
+    if r.soc_end < soc0 - soc_tol:
+        return _balance(SEARCH_SOC_LOW, -1.0, r, 1)
+    if r.soc_end <= soc0 + soc_tol:
+        return _balance(SEARCH_OK, -1.0, r, 1)
+    lo, f_lo = -1.0, r.soc_end - soc0  # f > 0: SOC ends too high, x too small
     r = run(veh, sec, length, p_va, s_cr, q, 1.0, soc0, max_steps)
-    if r[0] != OK:
-        return SEARCH_SIM_FAILED, 1.0, r[1], r[2], r[7], r[8], 2
-    if r[7] > soc0 + soc_tol:
-        return SEARCH_SOC_HIGH, 1.0, r[1], r[2], r[7], r[8], 2
-    if r[7] >= soc0 - soc_tol:
-        return SEARCH_OK, 1.0, r[1], r[2], r[7], r[8], 2
-    hi, f_hi = 1.0, r[7] - soc0
+    if r.status != OK:
+        return _balance(SEARCH_SIM_FAILED, 1.0, r, 2)
+    if r.soc_end > soc0 + soc_tol:
+        return _balance(SEARCH_SOC_HIGH, 1.0, r, 2)
+    if r.soc_end >= soc0 - soc_tol:
+        return _balance(SEARCH_OK, 1.0, r, 2)
+    hi, f_hi = 1.0, r.soc_end - soc0
     n = 2
     side = 0
     x = 0.0
-    for _ in range(max_iter):
+    for _ in range(lim.max_iter):
         x = (lo * f_hi - hi * f_lo) / (f_hi - f_lo)
         if not (lo < x < hi):
             x = 0.5 * (lo + hi)
         r = run(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps)
         n += 1
-        if r[0] != OK:
-            return SEARCH_SIM_FAILED, x, r[1], r[2], r[7], r[8], n
-        f = r[7] - soc0
-        if abs(f) <= soc_tol or hi - lo <= x_tol:
+        if r.status != OK:
+            return _balance(SEARCH_SIM_FAILED, x, r, n)
+        f = r.soc_end - soc0
+        if abs(f) <= soc_tol or hi - lo <= lim.x_tol:
             break
         if f > 0.0:
             lo, f_lo = x, f
@@ -196,104 +209,106 @@ def balance_soc(veh, sec, length, p_va, s_cr, q, soc0, max_steps, soc_tol, x_tol
             if side == 1:
                 f_lo *= 0.5
             side = 1
-    if abs(r[7] - soc0) > soc_tol:
+    if abs(r.soc_end - soc0) > soc_tol:
         # the bracket closed on a jump of SOC(end) (or the iterations ran out): not balanced
-        return SEARCH_SOC_JUMP, x, r[1], r[2], r[7], r[8], n
-    return SEARCH_OK, x, r[1], r[2], r[7], r[8], n
+        return _balance(SEARCH_SOC_JUMP, x, r, n)
+    return _balance(SEARCH_OK, x, r, n)
 
 
 @jit
-def fuel_at(veh, sec, length, p_va, q, target_t, soc0, balance, max_steps, t_tol, x_tol, max_iter, soc_tol):
+def fuel_at(veh, sec, length, p_va, q, target_t, soc0, balance, lim):
     """Fuel with s_cr solved for the target time and, for a hybrid (``balance``), x for the SOC
-    balance; inf where either cannot be met. Returns (fuel, s_cr, x, time, soc_end, recuperated,
-    simulations)."""
-    st, s_cr, t, f, n = solve_cruise_end(veh, sec, length, p_va, q, target_t, max_steps, t_tol, x_tol,
-                                         max_iter, 0.0, soc0)
-    if st != SEARCH_OK:
-        return math.inf, s_cr, 0.0, t, soc0, 0.0, n
+    balance; cost inf where either cannot be met. Returns an ``Evaluation``; without ``balance``
+    x = 0 and (soc_end, recuperated) = (soc0, 0)."""
+    ce = solve_cruise_end(veh, sec, length, p_va, q, target_t, lim, 0.0, soc0)
+    if ce.status != SEARCH_OK:
+        return Evaluation(math.inf, ce.s_cr_m, 0.0, ce.time_s, soc0, 0.0, ce.simulations)
     if not balance:
-        return f, s_cr, 0.0, t, soc0, 0.0, n
-    st, x, t, f, soc_end, e_rec, k = balance_soc(veh, sec, length, p_va, s_cr, q, soc0, max_steps, soc_tol,
-                                                 1e-9, max_iter)
-    if st != SEARCH_OK:
-        return math.inf, s_cr, x, t, soc_end, e_rec, n + k
-    return f, s_cr, x, t, soc_end, e_rec, n + k
+        return Evaluation(ce.cost, ce.s_cr_m, 0.0, ce.time_s, soc0, 0.0, ce.simulations)
+    bs = balance_soc(veh, sec, length, p_va, ce.s_cr_m, q, soc0, lim)
+    n = ce.simulations + bs.simulations
+    if bs.status != SEARCH_OK:
+        return Evaluation(math.inf, ce.s_cr_m, bs.x, bs.time_s, bs.soc_end, bs.recuperated_j, n)
+    return Evaluation(bs.cost, ce.s_cr_m, bs.x, bs.time_s, bs.soc_end, bs.recuperated_j, n)
 
 
 @jit
-def optimise_section(veh, sec, length, q, target_t, soc0, balance, max_steps, p_floor, p_ceil, p_tol, t_tol,
-                     x_tol, max_iter, soc_tol):
-    """Fuel-optimal p_va by golden-section search; in each evaluation s_cr by bisection for the
-    time and, for a hybrid, x by bisection for the SOC balance (paper eqs. 7 and 10).
-
-    Returns (status, p_va, s_cr, x, time, fuel, soc_end, recuperated, simulations, iterations).
+def optimise_section(veh, sec, length, q, target_t, soc0, balance, lim):
+    """Fuel-optimal p_va by golden-section search (to a bracket of ``lim.p_tol``); in each evaluation
+    s_cr by bisection for the time and, for a hybrid (``balance``), x for the SOC balance (paper
+    eqs. 7 and 10). Returns a ``SearchResult``.
     """
-    st, a, b, n = feasible_p_range(veh, sec, length, q, target_t, max_steps, p_floor, p_ceil, p_tol,
-                                   max_iter)
-    if st != SEARCH_OK:
-        return st, a, length, 0.0, math.nan, math.nan, soc0, 0.0, n, 0
+    pr = feasible_p_range(veh, sec, length, q, target_t, lim)
+    n = pr.simulations
+    if pr.status != SEARCH_OK:
+        return SearchResult(pr.status, pr.p_min, length, 0.0, math.nan, math.nan, soc0, 0.0, n, 0)
+    a, b = pr.p_min, pr.p_max
     c = b - INV_PHI * (b - a)
     d = a + INV_PHI * (b - a)
-    fc, sc, xc, tc, zc, ec, k = fuel_at(veh, sec, length, c, q, target_t, soc0, balance, max_steps, t_tol, x_tol,
-                                        max_iter, soc_tol)
-    n += k
-    fd, sd, xd, td, zd, ed, k = fuel_at(veh, sec, length, d, q, target_t, soc0, balance, max_steps, t_tol, x_tol,
-                                        max_iter, soc_tol)
-    n += k
+    ec = fuel_at(veh, sec, length, c, q, target_t, soc0, balance, lim)
+    n += ec.simulations
+    ed = fuel_at(veh, sec, length, d, q, target_t, soc0, balance, lim)
+    n += ed.simulations
     it = 0
-    while b - a > p_tol and it < max_iter:
+    while b - a > lim.p_tol and it < lim.max_iter:
         it += 1
-        if fc <= fd:
-            b, d, fd, sd, xd, td, zd, ed = d, c, fc, sc, xc, tc, zc, ec
+        if ec.cost <= ed.cost:
+            b, d, ed = d, c, ec
             c = b - INV_PHI * (b - a)
-            fc, sc, xc, tc, zc, ec, k = fuel_at(veh, sec, length, c, q, target_t, soc0, balance, max_steps, t_tol,
-                                                x_tol, max_iter, soc_tol)
+            ec = fuel_at(veh, sec, length, c, q, target_t, soc0, balance, lim)
+            n += ec.simulations
         else:
-            a, c, fc, sc, xc, tc, zc, ec = c, d, fd, sd, xd, td, zd, ed
+            a, c, ec = c, d, ed
             d = a + INV_PHI * (b - a)
-            fd, sd, xd, td, zd, ed, k = fuel_at(veh, sec, length, d, q, target_t, soc0, balance, max_steps, t_tol,
-                                                x_tol, max_iter, soc_tol)
-        n += k
+            ed = fuel_at(veh, sec, length, d, q, target_t, soc0, balance, lim)
+            n += ed.simulations
     # the bracket ends are evaluated too: the optimum may sit on a bound (e.g. p_max)
-    best = (c, fc, sc, xc, tc, zc, ec)
-    if fd < best[1]:
-        best = (d, fd, sd, xd, td, zd, ed)
-    for p in (a, b):
-        f, s_, x_, t_, z_, e_, k = fuel_at(veh, sec, length, p, q, target_t, soc0, balance, max_steps, t_tol,
-                                           x_tol, max_iter, soc_tol)
-        n += k
-        if f < best[1]:
-            best = (p, f, s_, x_, t_, z_, e_)
-    p, f, s_cr, x, t, z, e = best
-    if not math.isfinite(f):
+    p, best = c, ec
+    if ed.cost < best.cost:
+        p, best = d, ed
+    for p_end in (a, b):
+        e = fuel_at(veh, sec, length, p_end, q, target_t, soc0, balance, lim)
+        n += e.simulations
+        if e.cost < best.cost:
+            p, best = p_end, e
+    st = SEARCH_OK
+    if not math.isfinite(best.cost):
         # every candidate failed: on time (INFEASIBLE) or, for a hybrid, on the SOC balance
         st = SEARCH_INFEASIBLE
-        if balance and abs(t - target_t) <= t_tol:
-            st = SEARCH_SOC_LOW if z < soc0 else SEARCH_SOC_HIGH
-        return st, p, s_cr, x, t, f, z, e, n, it
-    return SEARCH_OK, p, s_cr, x, t, f, z, e, n, it
+        if balance and abs(best.time_s - target_t) <= lim.t_tol:
+            st = SEARCH_SOC_LOW if best.soc_end < soc0 else SEARCH_SOC_HIGH
+    return SearchResult(st, p, best.s_cr_m, best.x, best.time_s, best.cost, best.soc_end, best.recuperated_j, n,
+                        it)
 
 
 @jit
-def optimise_braking(veh, sec, length, target_t, soc0, max_steps, p_floor, p_tol, q_tol, t_tol, x_tol, max_iter,
-                     soc_tol):
-    """Hybrid 2 (paper eq. 11): golden-section search on the braking-force factor q around the
-    Hybrid 1 problem. q runs from the gentlest braking that still meets the time to 1.
+def _section_cost(r):
+    return r.cost if r.status == SEARCH_OK else math.inf
 
-    Returns (status, q, p_va, s_cr, x, time, fuel, soc_end, recuperated, simulations).
+
+@jit
+def optimise_braking(veh, sec, length, target_t, soc0, lim):
+    """Hybrid 2 (paper eq. 11): golden-section search on the braking-force factor q (to a bracket of
+    ``lim.q_tol``) around the Hybrid 1 problem (``optimise_section`` with p_va up to 1). q runs from
+    the gentlest braking that still meets the time (``lim.p_floor`` its floor too) to 1.
+
+    Returns a ``BrakingResult``.
     """
+    max_steps, q_tol = lim.max_steps, lim.q_tol
+    inner = SearchLimits(max_steps, lim.p_floor, 1.0, lim.p_tol, q_tol, lim.t_tol, lim.s_cr_tol_m, lim.x_tol,
+                         lim.soc_tol, lim.max_iter)
     # gentlest feasible braking: the fastest run (p_va = 1, no coasting) must still make the time
-    lo, hi = p_floor, 1.0
+    lo, hi = lim.p_floor, 1.0
     n = 0
     st, t_hi = _no_coast_time(veh, sec, length, 1.0, hi, max_steps)
     n += 1
     if st != OK or t_hi > target_t:
-        return SEARCH_INFEASIBLE, 1.0, 1.0, length, 0.0, t_hi, math.inf, soc0, 0.0, n
+        return BrakingResult(SEARCH_INFEASIBLE, 1.0, 1.0, length, 0.0, t_hi, math.inf, soc0, 0.0, n)
     st, t_lo = _no_coast_time(veh, sec, length, 1.0, lo, max_steps)
     n += 1
     if st == OK and t_lo <= target_t:
         hi = lo
-    for _ in range(max_iter):
+    for _ in range(lim.max_iter):
         if hi - lo <= q_tol:
             break
         mid = 0.5 * (lo + hi)
@@ -306,39 +321,33 @@ def optimise_braking(veh, sec, length, target_t, soc0, max_steps, p_floor, p_tol
     a, b = hi, 1.0
     c = b - INV_PHI * (b - a)
     d = a + INV_PHI * (b - a)
-    rc = optimise_section(veh, sec, length, c, target_t, soc0, True, max_steps, p_floor, 1.0, p_tol, t_tol, x_tol,
-                          max_iter, soc_tol)
-    rd = optimise_section(veh, sec, length, d, target_t, soc0, True, max_steps, p_floor, 1.0, p_tol, t_tol, x_tol,
-                          max_iter, soc_tol)
-    n += rc[8] + rd[8]
-    fc = rc[5] if rc[0] == SEARCH_OK else math.inf
-    fd = rd[5] if rd[0] == SEARCH_OK else math.inf
+    rc = optimise_section(veh, sec, length, c, target_t, soc0, True, inner)
+    rd = optimise_section(veh, sec, length, d, target_t, soc0, True, inner)
+    n += rc.simulations + rd.simulations
+    fc = _section_cost(rc)
+    fd = _section_cost(rd)
     it = 0
-    while b - a > q_tol and it < max_iter:
+    while b - a > q_tol and it < lim.max_iter:
         it += 1
         if fc <= fd:
             b, d, fd, rd = d, c, fc, rc
             c = b - INV_PHI * (b - a)
-            rc = optimise_section(veh, sec, length, c, target_t, soc0, True, max_steps, p_floor, 1.0, p_tol, t_tol,
-                                  x_tol, max_iter, soc_tol)
-            n += rc[8]
-            fc = rc[5] if rc[0] == SEARCH_OK else math.inf
+            rc = optimise_section(veh, sec, length, c, target_t, soc0, True, inner)
+            n += rc.simulations
+            fc = _section_cost(rc)
         else:
             a, c, fc, rc = c, d, fd, rd
             d = a + INV_PHI * (b - a)
-            rd = optimise_section(veh, sec, length, d, target_t, soc0, True, max_steps, p_floor, 1.0, p_tol, t_tol,
-                                  x_tol, max_iter, soc_tol)
-            n += rd[8]
-            fd = rd[5] if rd[0] == SEARCH_OK else math.inf
+            rd = optimise_section(veh, sec, length, d, target_t, soc0, True, inner)
+            n += rd.simulations
+            fd = _section_cost(rd)
     # q = 1 (full braking, Hybrid 1) is a candidate too: the search never does worse than it
-    r1 = optimise_section(veh, sec, length, 1.0, target_t, soc0, True, max_steps, p_floor, 1.0, p_tol, t_tol, x_tol,
-                          max_iter, soc_tol)
-    n += r1[8]
-    q_best, r_best, f_best = 1.0, r1, (r1[5] if r1[0] == SEARCH_OK else math.inf)
+    r1 = optimise_section(veh, sec, length, 1.0, target_t, soc0, True, inner)
+    n += r1.simulations
+    q_best, r, f_best = 1.0, r1, _section_cost(r1)
     if fc < f_best:
-        q_best, r_best, f_best = c, rc, fc
+        q_best, r, f_best = c, rc, fc
     if fd < f_best:
-        q_best, r_best, f_best = d, rd, fd
-    if not math.isfinite(f_best):
-        return r_best[0], q_best, r_best[1], r_best[2], r_best[3], r_best[4], f_best, r_best[6], r_best[7], n
-    return SEARCH_OK, q_best, r_best[1], r_best[2], r_best[3], r_best[4], f_best, r_best[6], r_best[7], n
+        q_best, r, f_best = d, rd, fd
+    st = SEARCH_OK if math.isfinite(f_best) else r.status
+    return BrakingResult(st, q_best, r.p_va, r.s_cr_m, r.x, r.time_s, f_best, r.soc_end, r.recuperated_j, n)

@@ -22,38 +22,19 @@ import math
 import numpy as np
 
 from .._jit import jit, jit_inline
-from .families import FAMILY_HYBRID, FAMILY_HYDRO, N_CORE
+from .families import FAMILY_HYBRID, FAMILY_HYDRO, family_of
 from ..codes import ACCEL, BRAKE, COAST, CRUISE, OK, OVERRUN, SRC_BATTERY, SRC_GENSET, STALL, STEP_CAP
 from .layout import (
-    AMAX,
-    AUX_EL,
-    DE_INV_DX,
-    EL_SRC,
-    GEN_ETA,
+    NREC,
+    REC_A,
+    REC_DT,
+    REC_F_BRAKE,
+    REC_F_GRAD,
     REC_F_REGEN,
-    REC_P_SUPPLY,
-    RG_FCAP,
-    RG_PCAP,
-    B_ICH,
-    B_IDIS,
-    B_PCH,
-    B_PDIS,
-    B_Q,
-    B_R,
-    BDEC,
-    C1_ETA,
-    C2_ETA,
-    CONV_ETA,
-    ECMS_S0,
-    HYB_STRATEGY,
-    MG_KCU,
-    MG_KFE,
-    MG_P0,
-    MG_PMAX,
-    MG_TMAX,
-    MG_WMAX,
-    OCV_INV_DX,
-    P_AUX_EL,
+    REC_F_RES,
+    REC_F_TRAC,
+    REC_FUEL_RATE,
+    REC_GEAR,
     REC_I_BATT,
     REC_MODE,
     REC_P_BATT,
@@ -61,55 +42,16 @@ from .layout import (
     REC_P_DC,
     REC_P_MG,
     REC_P_MG_EL,
-    REC_SOC,
-    SOC_MAX,
-    SOC_MIN,
-    CT_INV_DX,
-    CY_INV_DX,
-    DN_FULL,
-    DN_PART,
-    EFF,
-    FADH,
-    FCAP,
-    FRIC0,
-    FRIC1,
-    FUEL_K,
-    GRAV,
-    MASS,
-    NREC,
-    NU_CAP,
-    NUNITS,
-    PAUX,
-    PCAP,
-    PM,
-    R0,
-    R1,
-    R2,
-    REC_A,
-    REC_DT,
-    REC_F_BRAKE,
-    REC_F_GRAD,
-    REC_F_RES,
-    REC_F_TRAC,
-    REC_FUEL_RATE,
-    REC_GEAR,
+    REC_P_SUPPLY,
     REC_REGIME,
     REC_S,
+    REC_SOC,
     REC_T,
     REC_T_ENG,
     REC_V,
     REC_W_ENG,
-    REGEN,
-    ROT,
-    T_IN_MAX,
-    TQ_INV_DX,
-    UP_FULL,
-    UP_PART,
-    VMAX,
-    W_IDLE,
-    W_LOCK,
-    W_MAX,
 )
+from .params import RunTotals
 from .powertrain import (
     battery_current,
     battery_window,
@@ -187,70 +129,59 @@ def _curve_crossing(s, v, a, b, xj, vj, tau_max):
 def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
     """Simulate one subsection.
 
-    Parameters: ``veh`` and ``sec`` are the packed tuples of ``fastrail.packing``; ``length`` [m];
+    Parameters: ``veh`` the vehicle record (``kernels.params``: ``SimpleParams``, ``DieselParams`` or
+    ``HybridParams``) and ``sec`` the section tuple of ``fastrail.packing``; ``length`` [m];
     ``p_va`` desired-speed fraction; ``s_cr`` cruise end [m] (``NO_COAST`` never coasts); ``q``
     braking-force factor; ``x`` boosting factor of eq. (9) and ``soc0`` the starting state of
-    charge (hybrid only; ignored otherwise); ``rec`` a (NREC, n) array filled per step when n > 0.
+    charge (hybrid and battery-electric only; ignored otherwise); ``rec`` a (NREC, n) array filled
+    per step when n > 0.
 
-    Returns (status, time [s], fuel [kg] of the vehicle (simple: energy [J]), traction work [J],
-    braking work [J], steps, final position [m], final SOC, energy recuperated into the DC link
-    of the whole vehicle [J]).
+    Returns a :class:`~fastrail.kernels.params.RunTotals` (its ``cost``: fuel [kg] or energy [J] by
+    family, see ``kernels.params``).
     """
-    vp, kw, kf, tq_t, av_t, ct_t, c_tr, c_trl, ocv_t = veh[0], veh[1], veh[2], veh[3], veh[4], veh[5], veh[6], veh[7], veh[8]
-    # the family is the tuple's length (packing.family_tag), a compile-time constant: each family
+    # the family is the record's class (kernels.families), a compile-time constant: each family
     # gets its own compiled loop with the other families' branches folded away
-    family = len(veh) - N_CORE
-    lim_x, lim_v, grd_x, grd_g, tgt_x, tgt_v, v_init = sec
-    # scalars hoisted once: helpers on the hot path take scalars (see kernels.powertrain)
+    family = family_of(veh)
     hydro = family >= FAMILY_HYDRO
-    mass = vp[MASS]
-    meff = vp[ROT] * mass
-    inv_meff = 1.0 / meff
-    n_units = vp[NUNITS]
-    f_adh = vp[FADH]
-    amax = vp[AMAX]
-    b = q * vp[BDEC]
-    v_d = p_va * vp[VMAX]
-    r0, r1, r2 = vp[R0], vp[R1], vp[R2]
-    f_cap, p_cap, eff, regen = vp[FCAP], vp[PCAP], vp[EFF], vp[REGEN]
-    p_aux, p_m = vp[PAUX], vp[PM]
-    inv_1mpm = 1.0 / (1.0 - p_m)
-    w_idle, w_max, t_in_max = vp[W_IDLE], vp[W_MAX], vp[T_IN_MAX]
-    fuel_k, fric0, fric1 = vp[FUEL_K], vp[FRIC0], vp[FRIC1]
-    w_lock, nu_cap = vp[W_LOCK], vp[NU_CAP]
-    up_part, up_full, dn_part, dn_full = vp[UP_PART], vp[UP_FULL], vp[DN_PART], vp[DN_FULL]
-    tq_inv, ct_inv, cy_inv = vp[TQ_INV_DX], vp[CT_INV_DX], vp[CY_INV_DX]
-    n_gears = kw.shape[0]
-    cy_end = c_tr.shape[0] - 1
-    y_max = cy_end / cy_inv if hydro else 0.0
-    p_idle = engine_power(0.0, w_idle, p_aux, p_m)
-    t_idle = p_idle / w_idle if hydro else 0.0
-    idle_rate = n_units * fuel_rate(fuel_k, fric0, fric1, w_idle, p_idle) if hydro else 0.0
     # parallel hybrid: the trajectory never depends on x (traction limit and shift load come from
     # the engine's side alone), so time can be solved first and the SOC balance after
     hyb = family == FAMILY_HYBRID
-    mg_tmax, mg_pmax, mg_wmax = vp[MG_TMAX], vp[MG_PMAX], vp[MG_WMAX]
-    kcu, kfe, p0_mg = vp[MG_KCU], vp[MG_KFE], vp[MG_P0]
-    eta_conv, c1_eta, c2_eta = vp[CONV_ETA], vp[C1_ETA], vp[C2_ETA]
-    q_as, r_b = vp[B_Q], vp[B_R]
-    soc_min, soc_max = vp[SOC_MIN], vp[SOC_MAX]
-    p_ch, p_dis, i_ch, i_dis = vp[B_PCH], vp[B_PDIS], vp[B_ICH], vp[B_IDIS]
-    p_aux_el, ocv_inv = vp[P_AUX_EL], vp[OCV_INV_DX]
-    # electric traction of the simple kind: electric-brake caps, auxiliaries, supply
-    src = -1 if hydro else int(vp[EL_SRC])
+    # scalar sub-records (no reference counts: helpers on the hot path take them) and the tables
+    body, drv, eng, tr, mg, bat = veh.body, veh.drive, veh.engine, veh.transmission, veh.mg, veh.battery
+    kw, kf = veh.gear_turbine_speed, veh.gear_wheel_force
+    tq_t, av_t, ct_t = veh.full_load_torque_nm, veh.available_torque_nm, veh.converter_turbine_torque_nm
+    c_tr, c_trl, ocv_t = veh.converter_torque_ratio, veh.converter_tr_capacity, veh.ocv_v
+    de_fuel, de_speed = veh.genset_fuel_kg_s, veh.genset_speed_rad_s
+    lim_x, lim_v, grd_x, grd_g, tgt_x, tgt_v, v_init = sec
+    # derived once
+    meff = body.rot_factor * body.mass_kg
+    inv_meff = 1.0 / meff
+    amax = body.accel_max_m_s2
+    b = q * body.brake_decel_m_s2
+    v_d = p_va * body.speed_max_m_s
+    inv_1mpm = 1.0 / (1.0 - eng.aux_cooling_share)
+    w_idle = eng.idle_speed_rad_s
+    tq_inv, ct_inv, cy_inv = eng.full_load_inv_step_s_rad, tr.converter_torque_inv_step_s_rad, tr.converter_y_inv_step
+    n_gears = kw.shape[0]
+    cy_end = c_tr.shape[0] - 1
+    y_max = cy_end / cy_inv if hydro else 0.0
+    p_idle = engine_power(0.0, w_idle, eng)
+    t_idle = p_idle / w_idle if hydro else 0.0
+    idle_rate = body.n_units * fuel_rate(eng, w_idle, p_idle) if hydro else 0.0
+    c2_eta = mg.clutch_mg_efficiency
+    # electric traction of the simple kind: supply
+    src = -1 if hydro else drv.supply
     bev = src == SRC_BATTERY
     genset = src == SRC_GENSET
-    rg_f, rg_p, aux_el = vp[RG_FCAP], vp[RG_PCAP], vp[AUX_EL]
-    gen_eta, de_inv = vp[GEN_ETA], vp[DE_INV_DX]
+    de_inv = drv.genset_inv_step_1_w
     v_end = tgt_v[tgt_v.shape[0] - 1]
-    if not hyb:
-        c1_eta = 1.0
+    c1_eta = mg.clutch_engine_efficiency if hyb else 1.0
     inv_c1 = 1.0 / c1_eta
     # ECMS: x in [-1, 1] maps monotonically to the equivalence factor s = s0 8^(-x) [kg/J] (a larger
     # x makes the battery cheaper, so the SOC ends lower: balance_soc's contract holds unchanged)
-    ecms = hyb and int(vp[HYB_STRATEGY]) == 1
-    s_eq = vp[ECMS_S0] * 8.0 ** (-x)
-    idle_unit = fuel_rate(fuel_k, fric0, fric1, w_idle, p_idle)
+    ecms = hyb and mg.strategy == 1
+    s_eq = mg.ecms_s0_kg_j * 8.0 ** (-x)
+    idle_unit = fuel_rate(eng, w_idle, p_idle)
     soc = soc0
     e_rec = 0.0
     n_rec = rec.shape[1]
@@ -277,13 +208,13 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
     status = STEP_CAP
     k = 0
     cos_g = 1.0 / math.sqrt(1.0 + grd_g[0] * grd_g[0])
-    f_grad = mass * vp[GRAV] * grd_g[0] * cos_g
+    f_grad = body.mass_kg * body.gravity_m_s2 * grd_g[0] * cos_g
     while k < max_steps:
         if i_grd + 1 < n_grd and grd_x[i_grd + 1] <= s + EPS_X:
             while i_grd + 1 < n_grd and grd_x[i_grd + 1] <= s + EPS_X:
                 i_grd += 1
             cos_g = 1.0 / math.sqrt(1.0 + grd_g[i_grd] * grd_g[i_grd])
-            f_grad = mass * vp[GRAV] * grd_g[i_grd] * cos_g
+            f_grad = body.mass_kg * body.gravity_m_s2 * grd_g[i_grd] * cos_g
         while i_lim + 1 < n_lim and lim_x[i_lim + 1] <= s + EPS_X:
             i_lim += 1
         vcap = min(v_d, lim_v[i_lim])
@@ -300,7 +231,7 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
                 regime = ACCEL
         # 2.-3. forces held over the step; gear and traction limit when first needed (not while
         # coasting: the clutch is open), from the step-start speed
-        f_res = r0 * cos_g + r1 * v + r2 * v * v
+        f_res = body.res_const_n * cos_g + body.res_linear_n_s_m * v + body.res_quad_n_s2_m2 * v * v
         was_engaged = engaged
         f_max = -1.0
         a_trac = 0.0
@@ -340,23 +271,23 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
             if f_max < 0.0 and (regime != COAST or crawl):
                 if hydro:
                     if was_engaged:
-                        gear = shift(gear, n_gears, kw[gear] * v0, load, up_part, up_full, dn_part, dn_full)
+                        gear = shift(gear, n_gears, kw[gear] * v0, load, tr)
                     else:
                         # clutch closing: the gear an acceleration from rest reaches at this load
-                        up = up_full if regime == ACCEL else up_part
+                        up = tr.upshift_full_rad_s if regime == ACCEL else tr.upshift_part_rad_s
                         gear = 0
                         while gear < n_gears - 1 and kw[gear] * v0 >= up:
                             gear += 1
                     w_t = kw[gear] * v0
-                    if gear == 0 and w_t < w_lock:
+                    if gear == 0 and w_t < tr.lockup_turbine_speed_rad_s:
                         # converter: max turbine torque with the engine on its full-load curve
                         t_in = table(w_t, ct_inv, ct_t)
                     else:
                         w_e = max(w_t, w_idle)
-                        t_in = clamp_input_torque(table(w_e, tq_inv, av_t), w_e, w_max, t_in_max)
-                    f_max = min(f_adh, n_units * t_in * kf[gear])
+                        t_in = clamp_input_torque(table(w_e, tq_inv, av_t), w_e, eng.max_speed_rad_s, tr.input_torque_max_nm)
+                    f_max = min(body.adhesion_force_max_n, body.n_units * t_in * kf[gear])
                 else:
-                    f_max = simple_force_max(f_cap, p_cap, v0)
+                    f_max = simple_force_max(drv.force_max_n, drv.power_max_w, v0)
                 a_trac = (f_max - f_res - f_grad) * inv_meff
                 if v <= 0.0 and regime == ACCEL and a_trac <= 0.0:
                     stalled = True
@@ -454,10 +385,10 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
                 engaged = True
                 if hydro:
                     # engine operating point: wheel -> axle gear -> gearbox -> converter -> engine
-                    t_t = f_net / (n_units * kf[gear])
+                    t_t = f_net / (body.n_units * kf[gear])
                     w_t = kw[gear] * v0
-                    if gear == 0 and w_t < w_lock:
-                        w_e, t_p = pump_point(t_t, w_t, y_max, nu_cap, cy_inv, c_tr, c_trl)
+                    if gear == 0 and w_t < tr.lockup_turbine_speed_rad_s:
+                        w_e, t_p = pump_point(t_t, w_t, y_max, tr.converter_speed_ratio_max, cy_inv, c_tr, c_trl)
                     else:
                         w_e = w_t
                         t_p = t_t
@@ -465,26 +396,22 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
                     w_e = max(w_e, w_idle)
                     p_shaft = t_p * w_e  # into the gearbox input (the converter's pump in first gear)
                     # shift load as if the engine gave all of it: gears (so the trajectory) stay free of x
-                    load = min(1.0, (p_shaft * inv_c1 + p_aux) * inv_1mpm / (w_e * table(w_e, tq_inv, tq_t)))
+                    load = min(1.0, (p_shaft * inv_c1 + eng.aux_power_w) * inv_1mpm / (w_e * table(w_e, tq_inv, tq_t)))
                     p_ice_shaft = p_shaft
                     w_pe = 0.0
                     if hyb:
-                        u0 = table(soc, ocv_inv, ocv_t)
+                        u0 = table(soc, bat.ocv_inv_step, ocv_t)
                         cap = table(w_e, tq_inv, av_t) * w_e
                         if ecms:
                             # the M/G power minimising fuel rate + s U_oc I (kernels.powertrain)
-                            pb_lo, pb_hi = battery_window(soc, u0, tau, q_as, r_b, soc_min, soc_max, p_ch, p_dis,
-                                                          i_ch, i_dis)
-                            share, w_pe = ecms_share(p_shaft, w_e, cap, s_eq, pb_lo, pb_hi, u0, r_b, mg_tmax, mg_pmax,
-                                               mg_wmax, kcu, kfe, p0_mg, eta_conv, p_aux_el, c2_eta, inv_c1, p_aux,
-                                               inv_1mpm, fuel_k, fric0, fric1, idle_unit)
+                            pb_lo, pb_hi = battery_window(soc, u0, tau, bat)
+                            share, w_pe = ecms_share(p_shaft, w_e, cap, s_eq, pb_lo, pb_hi, u0, inv_c1, inv_1mpm,
+                                                     idle_unit, eng, mg, bat)
                         else:
                             # eq. (9): the M/G takes the share x of the shaft power (through clutch C2)
                             share = x * p_shaft
                         p_mg, p_el, p_dc, p_batt, i_b, on = hybrid_power(
-                            share / c2_eta if share > 0.0 else share * c2_eta, w_e, True, soc, tau, u0, mg_tmax,
-                            mg_pmax, mg_wmax, kcu, kfe, p0_mg, eta_conv, p_aux_el, q_as, r_b, soc_min, soc_max,
-                            p_ch, p_dis, i_ch, i_dis)
+                            share / c2_eta if share > 0.0 else share * c2_eta, w_e, True, soc, tau, u0, mg, bat)
                         req = share / c2_eta if share > 0.0 else share * c2_eta
                         if p_mg == req:
                             p_ice_shaft = p_shaft - share
@@ -493,91 +420,87 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
                         if p_ice_shaft > cap and p_mg < 0.0:
                             # charging more than the engine can spare on top of traction: charge less
                             p_mg, p_el, p_dc, p_batt, i_b, on = hybrid_power(
-                                min(0.0, (p_shaft - cap) * c2_eta), w_e, True, soc, tau, u0, mg_tmax, mg_pmax,
-                                mg_wmax, kcu, kfe, p0_mg, eta_conv, p_aux_el, q_as, r_b, soc_min, soc_max, p_ch,
-                                p_dis, i_ch, i_dis)
+                                min(0.0, (p_shaft - cap) * c2_eta), w_e, True, soc, tau, u0, mg, bat)
                             p_ice_shaft = p_shaft - (p_mg * c2_eta if p_mg > 0.0 else p_mg / c2_eta)
                         mode = 1 if p_mg == 0.0 else (2 if p_ice_shaft <= 0.0 else (3 if p_mg > 0.0 else 4))
                     if p_ice_shaft > 0.0:
-                        p_e = (p_ice_shaft * inv_c1 + p_aux) * inv_1mpm  # eq. (1) / (8)
+                        p_e = (p_ice_shaft * inv_c1 + eng.aux_power_w) * inv_1mpm  # eq. (1) / (8)
                         w_eng = w_e
                     else:
                         p_e = p_idle  # pure M/G: clutch C1 open, the engine idles for the auxiliaries
                         w_eng = w_idle
-                    rate = fuel_rate(fuel_k, fric0, fric1, w_eng, p_e)
+                    rate = fuel_rate(eng, w_eng, p_e)
                     if w_pe > 0.0:
                         # ECMS at its pure-electric tie: pure electric for the share w_pe of the phase
                         # (time sharing; flows and fuel are the phase means, the mode the larger share's)
                         p_pe = p_shaft / c2_eta
-                        pe_el, pe_dc, pe_batt = mg_chain(p_pe, w_e, True, p_aux_el, kcu, kfe, p0_mg, eta_conv)
+                        pe_el, pe_dc, pe_batt = mg_chain(p_pe, w_e, True, mg)
                         p_mg += w_pe * (p_pe - p_mg)
                         p_el += w_pe * (pe_el - p_el)
                         p_dc += w_pe * (pe_dc - p_dc)
                         p_batt += w_pe * (pe_batt - p_batt)
-                        i_b += w_pe * (battery_current(pe_batt, u0, r_b) - i_b)
+                        i_b += w_pe * (battery_current(pe_batt, u0, bat.resistance_ohm) - i_b)
                         rate += w_pe * (idle_unit - rate)
                         if w_pe >= 0.5:
                             mode = 2
                             p_e = p_idle
                             w_eng = w_idle
-                    step_fuel += n_units * rate * tau
+                    step_fuel += body.n_units * rate * tau
                     t_eng = p_e / w_eng
                 else:
                     # electric traction: wheel work / efficiency from the supply, plus the auxiliaries
-                    p_sup = f_net * (v + 0.5 * a * tau) / eff + aux_el  # = (f_net ds / eff) / tau + aux
+                    p_sup = f_net * (v + 0.5 * a * tau) / drv.efficiency + drv.aux_power_w  # = (f_net ds / eff) / tau + aux
                     if genset:
-                        step_fuel += table(p_sup, de_inv, tq_t) * tau
-                        w_eng = table(p_sup, de_inv, av_t)
-                        t_eng = p_sup / gen_eta / w_eng  # generator shaft torque of the whole set
+                        step_fuel += table(p_sup, de_inv, de_fuel) * tau
+                        w_eng = table(p_sup, de_inv, de_speed)
+                        t_eng = p_sup / drv.generator_efficiency / w_eng  # generator shaft torque of the whole set
                         e_sup += p_sup * tau
                     elif bev:
-                        u0 = table(soc, ocv_inv, ocv_t)
+                        u0 = table(soc, bat.ocv_inv_step, ocv_t)
                         p_batt = p_sup
-                        i_b = battery_current(p_batt, u0, r_b)
+                        i_b = battery_current(p_batt, u0, bat.resistance_ohm)
                     else:
-                        step_fuel += f_net * ds / eff
-                        step_fuel += aux_el * tau
-                        e_sup += f_net * ds / eff + aux_el * tau
+                        step_fuel += f_net * ds / drv.efficiency
+                        step_fuel += drv.aux_power_w * tau
+                        e_sup += f_net * ds / drv.efficiency + drv.aux_power_w * tau
             else:
                 if f_net < 0.0:
                     step_wb -= f_net * ds
                 if hyb:
-                    u0 = table(soc, ocv_inv, ocv_t)
+                    u0 = table(soc, bat.ocv_inv_step, ocv_t)
                     g_rec = -1
                     if f_net < 0.0 and v0 > 0.0:
                         # recuperation (mode 6) in the gear the gearbox's own part-load schedule holds
                         # while the train slows (its control is the diesel's), if locked and in range
                         g = 0
-                        while g < n_gears - 1 and kw[g] * v0 >= up_part:
+                        while g < n_gears - 1 and kw[g] * v0 >= tr.upshift_part_rad_s:
                             g += 1
                         w_g = kw[g] * v0
-                        if w_g <= mg_wmax and (g > 0 or w_g >= w_lock):
+                        if w_g <= mg.speed_max_rad_s and (g > 0 or w_g >= tr.lockup_turbine_speed_rad_s):
                             g_rec = g
                     if g_rec >= 0:
                         w_g = kw[g_rec] * v0
                         # braking power at the gearbox input after axle and gear losses, capped by the
                         # input torque limit; what the M/G and battery cannot take, the friction brake does
-                        p_in = min(-f_net / n_units * v0 * kf[g_rec] / kw[g_rec], t_in_max * w_g)
+                        p_in = min(-f_net / body.n_units * v0 * kf[g_rec] / kw[g_rec], tr.input_torque_max_nm * w_g)
                         p_mg, p_el, p_dc, p_batt, i_b, on = hybrid_power(
-                            -p_in * c2_eta, w_g, True, soc, tau, u0, mg_tmax, mg_pmax, mg_wmax, kcu, kfe, p0_mg,
-                            eta_conv, p_aux_el, q_as, r_b, soc_min, soc_max, p_ch, p_dis, i_ch, i_dis)
+                            -p_in * c2_eta, w_g, True, soc, tau, u0, mg, bat)
                         if p_dc < 0.0:
-                            e_rec -= n_units * p_dc * tau
+                            e_rec -= body.n_units * p_dc * tau
                         mode = 6
                         if p_mg < -p_in * c2_eta:
-                            p_e = ((-p_in - p_mg / c2_eta) / c1_eta + p_aux) * inv_1mpm
-                            step_fuel += n_units * fuel_rate(fuel_k, fric0, fric1, w_g, p_e) * tau
+                            p_e = ((-p_in - p_mg / c2_eta) / c1_eta + eng.aux_power_w) * inv_1mpm
+                            step_fuel += body.n_units * fuel_rate(eng, w_g, p_e) * tau
                         else:
                             step_fuel += idle_rate * tau
                     else:
                         # coasting or standing (mode 5): clutches open, the engine idles
                         p_mg, p_el, p_dc, p_batt, i_b, on = hybrid_power(
-                            0.0, w_idle, False, soc, tau, u0, mg_tmax, mg_pmax, mg_wmax, kcu, kfe, p0_mg,
-                            eta_conv, p_aux_el, q_as, r_b, soc_min, soc_max, p_ch, p_dis, i_ch, i_dis)
+                            0.0, w_idle, False, soc, tau, u0, mg, bat)
                         mode = 5
                         # at the SOC floor the engine drives the M/G for the electrical auxiliaries
                         p_e = p_idle - p_mg / (c1_eta * c2_eta) * inv_1mpm if on else p_idle
-                        step_fuel += n_units * fuel_rate(fuel_k, fric0, fric1, w_idle, p_e) * tau
+                        step_fuel += body.n_units * fuel_rate(eng, w_idle, p_e) * tau
                 elif hydro:
                     step_fuel += idle_rate * tau
                 else:
@@ -585,40 +508,39 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
                     # highest speed); the friction brake the rest. It returns regen of its work.
                     f_e = f_net
                     if f_net < 0.0:
-                        cap = simple_force_max(rg_f, rg_p, max(v, v + a * tau))
+                        cap = simple_force_max(drv.regen_force_max_n, drv.regen_power_max_w, max(v, v + a * tau))
                         if -f_net > cap:
                             f_e = -cap
                     if genset:
-                        step_fuel += table(aux_el, de_inv, tq_t) * tau  # no recovery: the set feeds the auxiliaries
-                        w_eng = table(aux_el, de_inv, av_t)
-                        t_eng = aux_el / gen_eta / w_eng
-                        e_sup += aux_el * tau
+                        step_fuel += table(drv.aux_power_w, de_inv, de_fuel) * tau  # no recovery: the set feeds the auxiliaries
+                        w_eng = table(drv.aux_power_w, de_inv, de_speed)
+                        t_eng = drv.aux_power_w / drv.generator_efficiency / w_eng
+                        e_sup += drv.aux_power_w * tau
                     elif bev:
-                        u0 = table(soc, ocv_inv, ocv_t)
-                        p_back = -regen * f_e * (v + 0.5 * a * tau)
-                        p_batt = aux_el - p_back
+                        u0 = table(soc, bat.ocv_inv_step, ocv_t)
+                        p_back = -drv.regen_share * f_e * (v + 0.5 * a * tau)
+                        p_batt = drv.aux_power_w - p_back
                         if tau > 0.0:
-                            pb_lo = battery_window(soc, u0, tau, q_as, r_b, soc_min, soc_max, p_ch, p_dis, i_ch,
-                                                   i_dis)[0]
+                            pb_lo = battery_window(soc, u0, tau, bat)[0]
                             if p_batt < pb_lo:
                                 # the battery takes no more: the friction brake takes the rest
-                                f_e = f_e * (aux_el - pb_lo) / p_back
-                                p_back = aux_el - pb_lo
+                                f_e = f_e * (drv.aux_power_w - pb_lo) / p_back
+                                p_back = drv.aux_power_w - pb_lo
                                 p_batt = pb_lo
-                        i_b = battery_current(p_batt, u0, r_b)
+                        i_b = battery_current(p_batt, u0, bat.resistance_ohm)
                         if f_e < 0.0:
                             e_rec += p_back * tau
                             step_wrg -= f_e * ds
                     else:
-                        step_fuel += regen * f_e * ds
-                        step_fuel += aux_el * tau
-                        e_sup += aux_el * tau + regen * f_e * ds
+                        step_fuel += drv.regen_share * f_e * ds
+                        step_fuel += drv.aux_power_w * tau
+                        e_sup += drv.aux_power_w * tau + drv.regen_share * f_e * ds
                         if f_e < 0.0:
-                            e_rec -= regen * f_e * ds
+                            e_rec -= drv.regen_share * f_e * ds
                             step_wrg -= f_e * ds
             if bev:
                 # the battery is the supply: chemical energy U_oc I is the cost
-                soc -= i_b * tau / q_as
+                soc -= i_b * tau / bat.capacity_as
                 step_fuel += u0 * i_b * tau
                 e_sup += p_batt * tau
                 e_batt += p_batt * tau
@@ -627,7 +549,7 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
             if hyb:
                 if mode0 < 0:
                     mode0 = mode
-                soc -= i_b * tau / q_as
+                soc -= i_b * tau / bat.capacity_as
                 e_mg += p_mg * tau
                 e_el += p_el * tau
                 e_dc += p_dc * tau
@@ -664,8 +586,8 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
                     while i_grd + 1 < n_grd and grd_x[i_grd + 1] <= s + EPS_X:
                         i_grd += 1
                     cos_g = 1.0 / math.sqrt(1.0 + grd_g[i_grd] * grd_g[i_grd])
-                    f_grad = mass * vp[GRAV] * grd_g[i_grd] * cos_g
-                    f_res = r0 * cos_g + r1 * v0 + r2 * v0 * v0
+                    f_grad = body.mass_kg * body.gravity_m_s2 * grd_g[i_grd] * cos_g
+                    f_res = body.res_const_n * cos_g + body.res_linear_n_s_m * v0 + body.res_quad_n_s2_m2 * v0 * v0
                     a_trac = (f_max - f_res - f_grad) * inv_meff
                 while i_lim + 1 < n_lim and lim_x[i_lim + 1] <= s + EPS_X:
                     i_lim += 1
@@ -715,7 +637,7 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
         if arrived:
             status = OK
             break
-    return status, t, fuel, w_trac, w_brake, k, s, soc, e_rec
+    return RunTotals(status, t, fuel, w_trac, w_brake, k, s, soc, e_rec)
 
 
 @jit
