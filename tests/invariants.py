@@ -3,7 +3,6 @@
 import numpy as np
 
 from fastrail.codes import ACCEL, BRAKE, CRUISE
-from fastrail.packing import pack_vehicle
 from fastrail.electric import is_electric
 from fastrail.vehicle import RPM, SimpleVehicle
 
@@ -89,7 +88,6 @@ def check_powertrain(vehicle, section, res):
     both = engaged[1:] & engaged[:-1]
     assert np.all(np.abs(np.diff(tr.gear))[both] <= 1)
     # fuel: the engine always burns at least its idle flow
-    vp = pack_vehicle(vehicle)[0]
     assert np.all(tr.fuel_rate >= 0.0)
 
 

@@ -8,7 +8,6 @@ from fastrail import FastrailError
 from fastrail import reference as ref
 from fastrail.codes import OK
 from fastrail.energy_management import compare_strategies, format_comparison, soc_range
-from fastrail.kernels import layout as L
 from fastrail.kernels import powertrain
 from fastrail.kernels.section import NO_COAST, run
 from fastrail.packing import max_steps_for, pack_section, pack_vehicle
@@ -22,9 +21,9 @@ SOC_TOL = fastrail.SearchSettings().soc_tol
 
 def test_twin_constants_are_the_kernels():
     assert ref.ECMS_TIE_BAND == powertrain.ECMS_TIE_BAND and ref.ECMS_TIE_EPS == powertrain.ECMS_TIE_EPS
-    vp = pack_vehicle(ECMS)[0]
-    assert vp[L.HYB_STRATEGY] == 1.0 and pack_vehicle(HYBRID)[0][L.HYB_STRATEGY] == 0.0
-    assert vp[L.ECMS_S0] == pytest.approx(ref.train_model(ECMS).powertrain.ecms_s0_kg_j, rel=1e-15)
+    mg = pack_vehicle(ECMS).mg
+    assert mg.strategy == 1 and pack_vehicle(HYBRID).mg.strategy == 0
+    assert mg.ecms_s0_kg_j == pytest.approx(ref.train_model(ECMS).powertrain.ecms_s0_kg_j, rel=1e-15)
 
 
 # x near 0 is where ECMS balances on the built-in line; +-0.5 saturate (charge / discharge at the limits)
@@ -104,7 +103,7 @@ def test_final_soc_falls_as_x_grows(index):
     """balance_soc's contract, verified on the built-in line: SOC_end non-increasing in x."""
     sec = MAINTALBAHN.sections[index]
     veh, psec = pack_vehicle(ECMS), pack_section(sec)
-    socs = [run(veh, psec, sec.length_m, 0.8, 0.7 * sec.length_m, 1.0, x, 0.6, max_steps_for(sec))[7]
+    socs = [run(veh, psec, sec.length_m, 0.8, 0.7 * sec.length_m, 1.0, x, 0.6, max_steps_for(sec)).soc_end
             for x in np.linspace(-1.0, 1.0, 201)]
     assert np.all(np.diff(socs) <= 1e-12)  # rounding only
     assert socs[0] > 0.6 > socs[-1]  # the balance lies inside the bracket

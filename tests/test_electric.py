@@ -60,14 +60,14 @@ def kernel_run(vehicle, section, p_va, s_cr, q=1.0, soc0=0.5):
     rec = np.zeros((L.NREC, n))
     totals = kernel_section.simulate(pack_vehicle(vehicle), pack_section(section), section.length_m, p_va, s_cr, q,
                                      0.0, soc0, n, rec)
-    return totals, rec[:, :totals[5]]
+    return totals, rec[:, :totals.steps]
 
 
 def assert_twin(vehicle, section, p_va, s_cr, q=1.0):
     soc0 = vehicle.battery.soc_start if vehicle.kind == "battery-electric" else 0.5
     k, rec = kernel_run(vehicle, section, p_va, s_cr, q, soc0)
     t, record = ref.simulate_reference(vehicle, section, p_va, s_cr, q, None, 0.0, soc0)
-    assert (k[0], k[5]) == (t[0], t[5])
+    assert (k.status, k.steps) == (t.status, t.steps)
     np.testing.assert_allclose(t, k, rtol=RTOL, atol=1e-9)
     fields = {**TRAJECTORY_FIELDS, **ELECTRIC_FIELDS}
     if vehicle.kind == "battery-electric":
@@ -86,7 +86,7 @@ def test_kernel_equals_twin(vehicle, track, index, p_va, s_cr_share):
     sec = track.sections[index]
     s_cr = kernel_section.NO_COAST if s_cr_share is None else s_cr_share * sec.length_m
     k, _ = assert_twin(vehicle, sec, p_va, s_cr)
-    assert k[0] == OK
+    assert k.status == OK
 
 
 def test_twin_cases_exercise_the_limits():
@@ -178,7 +178,7 @@ def test_arrival_speed_reached_without_braking():
     trk = fastrail.Track(stations_m=[0.0, 800.0], speed_limits=[(0.0, 800.0, 40 * KMH)], return_journey=False,
                          v_end_m_s=2.0)
     k, rec = assert_twin(EV, trk.sections[0], 0.06, 0.0)  # v_d = 2.6 m/s, coast at once
-    assert k[0] == OK and k[6] == 800.0
+    assert k.status == OK and k.s_end_m == 800.0
     assert BRAKE not in set(rec["regime"])  # never braked: the position ended the run
 
 
@@ -203,7 +203,7 @@ def test_battery_trajectory_does_not_depend_on_soc():
     b, rb = kernel_run(BEV, sec, 0.8, 0.5 * sec.length_m, soc0=0.3)
     np.testing.assert_array_equal(ra[L.REC_V], rb[L.REC_V])
     np.testing.assert_array_equal(ra[L.REC_S], rb[L.REC_S])
-    assert a[2] != b[2]  # the energy does depend on it
+    assert a.cost != b.cost  # the energy does depend on it
 
 
 def test_battery_electric_infeasible_names_where_the_soc_hits_the_floor():

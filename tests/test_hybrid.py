@@ -138,15 +138,15 @@ def test_diesel_ignores_the_hybrid_arguments(vt642, maintalbahn):
     veh, ps, ms = pack_vehicle(vt642), pack_section(sec), max_steps_for(sec)
     a = run(veh, ps, sec.length_m, 0.7, 1000.0, 1.0, 0.0, 0.5, ms)
     b = run(veh, ps, sec.length_m, 0.7, 1000.0, 1.0, 0.8, 0.2, ms)
-    assert a[:7] == b[:7]
+    assert a._replace(soc_end=None, recuperated_j=None) == b._replace(soc_end=None, recuperated_j=None)
 
 
 def test_x_moves_soc_but_not_the_trajectory(hybrid, maintalbahn):
     sec = maintalbahn.sections[5]
     veh, ps, ms = pack_vehicle(hybrid), pack_section(sec), max_steps_for(sec)
     runs = [run(veh, ps, sec.length_m, 0.8, 0.6 * sec.length_m, 1.0, x, 0.7, ms) for x in (-1.0, -0.3, 0.0, 0.4, 1.0)]
-    assert len({r[1] for r in runs}) == 1 and len({r[3] for r in runs}) == 1  # time, traction work
-    socs = [r[7] for r in runs]
+    assert len({r.time_s for r in runs}) == 1 and len({r.traction_work_j for r in runs}) == 1
+    socs = [r.soc_end for r in runs]
     assert all(a >= b for a, b in zip(socs, socs[1:]))  # more boosting, lower final SOC
     assert socs[0] > socs[-1]
 

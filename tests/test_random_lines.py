@@ -41,9 +41,9 @@ def test_random_runs_arrive(seed, vt642):
             ps = pack_section(sec)
             for _ in range(60):
                 p, s_cr, q = rng.uniform(0.05, 1.0), rng.uniform(0.0, sec.length_m), rng.uniform(0.3, 1.0)
-                st, t, f, wt, wb, k, s_end = run(pv, ps, sec.length_m, p, s_cr, q, 0.0, 0.5, max_steps_for(sec))[:7]
-                assert st == OK, (seed, sec.index, p, s_cr, q)
-                assert abs(s_end - sec.length_m) <= 0.5 and np.isfinite(t) and np.isfinite(f)
+                r = run(pv, ps, sec.length_m, p, s_cr, q, 0.0, 0.5, max_steps_for(sec))
+                assert r.status == OK, (seed, sec.index, p, s_cr, q)
+                assert abs(r.s_end_m - sec.length_m) <= 0.5 and np.isfinite(r.time_s) and np.isfinite(r.cost)
 
 
 @pytest.mark.parametrize("seed", range(4))

@@ -45,6 +45,7 @@ from fastrail.kernels.search import (
     optimise_section,
     solve_cruise_end,
 )
+from fastrail.kernels.params import RunTotals, SearchLimits
 from fastrail.packing import max_steps_for, pack_section, pack_vehicle
 from fastrail.results import HYBRID_FIELDS, TRAJECTORY_FIELDS
 from fastrail.track import KMH
@@ -115,11 +116,9 @@ def kernel_simulate(vehicle, section, p_va, s_cr, q, max_steps, x=0.0, soc0=0.5)
     rec = np.zeros((L.NREC, max_steps))
     totals = kernel_section.simulate(pack_vehicle(vehicle), pack_section(section), section.length_m, p_va,
                                      s_cr, q, x, soc0, max_steps, rec)
-    return totals, rec[:, :totals[5]]
+    return totals, rec[:, :totals.steps]
 
 
-TOTALS = ("status", "time", "fuel", "traction work", "braking work", "steps", "final position", "final SOC",
-          "recuperated energy")
 
 
 def assert_twin_matches(vehicle, section, p_va, s_cr, q=1.0, max_steps=None, x=0.0, soc0=None):
@@ -128,11 +127,11 @@ def assert_twin_matches(vehicle, section, p_va, s_cr, q=1.0, max_steps=None, x=0
     soc0 = default_soc(vehicle, soc0)
     kernel, rec = kernel_simulate(vehicle, section, p_va, s_cr, q, n, x, soc0)
     totals, record = ref.simulate_reference(vehicle, section, p_va, s_cr, q, max_steps, x, soc0)
-    assert len(totals) == len(kernel) == len(TOTALS)
-    assert (totals[0], totals[5]) == (kernel[0], kernel[5]), "status and step count"
-    for name, k, t in zip(TOTALS, kernel, totals):
-        np.testing.assert_allclose(t, k, rtol=RTOL, atol=ATOL, err_msg=name)
-    steps = kernel[5]
+    assert type(totals) is type(kernel) is RunTotals
+    assert (totals.status, totals.steps) == (kernel.status, kernel.steps), "status and step count"
+    for name in RunTotals._fields:
+        np.testing.assert_allclose(getattr(totals, name), getattr(kernel, name), rtol=RTOL, atol=ATOL, err_msg=name)
+    steps = kernel.steps
     fields = {**TRAJECTORY_FIELDS, **HYBRID_FIELDS} if is_hybrid(vehicle) else TRAJECTORY_FIELDS
     assert sorted(record) == sorted(fields)
     for name, (row, _unit) in fields.items():
@@ -165,35 +164,45 @@ def test_twin_holds_no_compiled_function():
 
 
 def test_twin_derives_the_per_gear_factors_itself():
-    _vp, kw, kf, *_ = pack_vehicle(VT642)
+    packed = pack_vehicle(VT642)
     gears = ref.train_model(VT642).powertrain.gears
-    np.testing.assert_allclose([g.turbine_speed_per_train_speed for g in gears], kw, rtol=1e-15)
-    np.testing.assert_allclose([g.wheel_force_per_input_torque for g in gears], kf, rtol=1e-15)
+    np.testing.assert_allclose([g.turbine_speed_per_train_speed for g in gears], packed.gear_turbine_speed, rtol=1e-15)
+    np.testing.assert_allclose([g.wheel_force_per_input_torque for g in gears], packed.gear_wheel_force, rtol=1e-15)
 
 
 def test_twin_derives_the_hybrid_scalars_itself():
-    vp = pack_vehicle(HYBRID)[0]
+    packed = pack_vehicle(HYBRID)
     pt = ref.train_model(HYBRID).powertrain
     mg, battery = pt.mg, pt.battery
-    derived = {L.MASS: ref.train_model(HYBRID).mass_kg, L.PAUX: pt.aux_power_w, L.P_AUX_EL: pt.aux_electric_w,
-               L.C1_ETA: pt.clutch_efficiency, L.C2_ETA: pt.clutch_mg.efficiency, L.MG_TMAX: mg.torque_max_nm,
-               L.MG_PMAX: mg.power_max_w, L.MG_WMAX: mg.speed_max_rad_s, L.MG_KCU: mg.loss_copper_w_per_nm2,
-               L.MG_KFE: mg.loss_iron_w_s, L.MG_P0: mg.loss_constant_w, L.CONV_ETA: mg.converter_efficiency,
-               L.B_Q: battery.capacity_as, L.B_R: battery.resistance_ohm, L.SOC_MIN: battery.soc_min,
-               L.SOC_MAX: battery.soc_max, L.B_PCH: battery.power_charge_max_w,
-               L.B_PDIS: battery.power_discharge_max_w, L.B_ICH: battery.current_charge_max_a,
-               L.B_IDIS: battery.current_discharge_max_a}
-    for index, value in derived.items():
-        assert value == pytest.approx(vp[index], rel=1e-15), index
+    derived = {("body", "mass_kg"): ref.train_model(HYBRID).mass_kg, ("engine", "aux_power_w"): pt.aux_power_w,
+               ("mg", "aux_electric_w"): pt.aux_electric_w,
+               ("mg", "clutch_engine_efficiency"): pt.clutch_efficiency,
+               ("mg", "clutch_mg_efficiency"): pt.clutch_mg.efficiency, ("mg", "torque_max_nm"): mg.torque_max_nm,
+               ("mg", "power_max_w"): mg.power_max_w, ("mg", "speed_max_rad_s"): mg.speed_max_rad_s,
+               ("mg", "loss_copper_w_per_nm2"): mg.loss_copper_w_per_nm2, ("mg", "loss_iron_w_s"): mg.loss_iron_w_s,
+               ("mg", "loss_constant_w"): mg.loss_constant_w, ("mg", "converter_efficiency"): mg.converter_efficiency,
+               ("battery", "capacity_as"): battery.capacity_as, ("battery", "resistance_ohm"): battery.resistance_ohm,
+               ("battery", "soc_min"): battery.soc_min, ("battery", "soc_max"): battery.soc_max,
+               ("battery", "power_charge_max_w"): battery.power_charge_max_w,
+               ("battery", "power_discharge_max_w"): battery.power_discharge_max_w,
+               ("battery", "current_charge_max_a"): battery.current_charge_max_a,
+               ("battery", "current_discharge_max_a"): battery.current_discharge_max_a}
+    for (record, field), value in derived.items():
+        assert value == pytest.approx(getattr(getattr(packed, record), field), rel=1e-15), (record, field)
 
 
 def test_uniform_table_is_linear_interpolation_on_its_grid():
-    vp, _kw, _kf, *tables = pack_vehicle(HYBRID)[:9]  # the core arrays (the family tag follows)
-    spacing = {0: L.TQ_INV_DX, 1: L.TQ_INV_DX, 2: L.CT_INV_DX, 3: L.CY_INV_DX, 4: L.CY_INV_DX, 5: L.OCV_INV_DX}
+    p = pack_vehicle(HYBRID)
+    eng, tr = p.engine, p.transmission
+    tables = [(p.full_load_torque_nm, eng.full_load_inv_step_s_rad),
+              (p.available_torque_nm, eng.full_load_inv_step_s_rad),
+              (p.converter_turbine_torque_nm, tr.converter_torque_inv_step_s_rad),
+              (p.converter_torque_ratio, tr.converter_y_inv_step), (p.converter_tr_capacity, tr.converter_y_inv_step),
+              (p.ocv_v, p.battery.ocv_inv_step)]
     rng = np.random.default_rng(7)
-    for i, values in enumerate(tables):
-        table = ref.UniformTable.from_packed(values, vp[spacing[i]])
-        grid = np.arange(values.size) / vp[spacing[i]]
+    for values, inv_step in tables:
+        table = ref.UniformTable.from_packed(values, inv_step)
+        grid = np.arange(values.size) / inv_step
         x = np.concatenate([rng.uniform(-0.1, 1.1, 200) * grid[-1], grid, [0.0, grid[-1]]])
         np.testing.assert_allclose([table(v) for v in x], np.interp(x, grid, values), rtol=1e-12,
                                    atol=1e-9 * np.abs(values).max())
@@ -215,8 +224,7 @@ def test_kinematics_helpers_are_the_kernels():
 def test_record_rows_is_the_kernel_layout(vehicle):
     section = one_section(500.0)
     soc0 = default_soc(vehicle, None)
-    (*_, steps, _s, _soc, _e), rec = kernel_simulate(vehicle, section, 1.0, NO_COAST, 1.0, max_steps_for(section),
-                                                     0.5, soc0)
+    _totals, rec = kernel_simulate(vehicle, section, 1.0, NO_COAST, 1.0, max_steps_for(section), 0.5, soc0)
     _, record = ref.simulate_reference(vehicle, section, 1.0, NO_COAST, x=0.5, soc0=soc0)
     np.testing.assert_allclose(ref.record_rows(record), rec, rtol=RTOL, atol=ATOL_ELECTRIC)
 
@@ -228,7 +236,7 @@ def test_record_rows_is_the_kernel_layout(vehicle):
 @pytest.mark.parametrize("index", range(len(MAINTALBAHN.sections)))
 def test_maintalbahn_time_optimal(index):
     totals, record = assert_twin_matches(VT642, MAINTALBAHN.sections[index], 1.0, NO_COAST)
-    assert totals[0] == OK
+    assert totals.status == OK
     assert COAST not in record["regime"]
 
 
@@ -239,7 +247,7 @@ def test_maintalbahn_time_optimal(index):
 def test_maintalbahn_coasting(index, p_va, s_cr_share):
     section = MAINTALBAHN.sections[index]
     totals, record = assert_twin_matches(VT642, section, p_va, s_cr_share * section.length_m)
-    assert totals[0] == OK
+    assert totals.status == OK
     assert COAST in record["regime"]
     assert record["v_m_s"].max() <= p_va * VT642.speed_max_m_s + 1e-9
 
@@ -295,7 +303,7 @@ def test_low_input_torque_limit_stalls_on_a_steep_start():
     vehicle = with_gearbox(VT642, input_torque_max_nm=300.0)
     totals, record = assert_twin_matches(vehicle, one_section(2000.0, gradients=[(0.0, 1000.0, 0.06)]), 1.0,
                                          NO_COAST)
-    assert totals[0] == STALL and totals[5] == 0 and record["t_s"].size == 0
+    assert totals.status == STALL and totals.steps == 0 and record["t_s"].size == 0
 
 
 # ---------------------------------------------------------------------------------------------
@@ -342,7 +350,7 @@ def test_braking_to_a_lower_limit_ahead():
 @pytest.mark.parametrize("length_m", [40.0, 150.0, 400.0])
 def test_very_short_sections(length_m):
     totals, record = assert_twin_matches(VT642, one_section(length_m), 1.0, NO_COAST)
-    assert totals[0] == OK
+    assert totals.status == OK
     assert record["v_m_s"].max() < 100.0 * KMH  # never reaches the limit
 
 
@@ -358,7 +366,7 @@ def test_softer_braking(q):
 
 def test_step_cap():
     totals, record = assert_twin_matches(VT642, MAINTALBAHN.sections[2], 1.0, NO_COAST, max_steps=25)
-    assert totals[0] == STEP_CAP and totals[5] == 25 and record["t_s"].size == 25
+    assert totals.status == STEP_CAP and totals.steps == 25 and record["t_s"].size == 25
 
 
 # ---------------------------------------------------------------------------------------------
@@ -378,7 +386,7 @@ def test_simple_vehicle_graded_coasting(vehicle):
     section = one_section(8000.0, ((0.0, 3000.0, 110.0), (3000.0, 4500.0, 60.0), (4500.0, 8000.0, 100.0)),
                           gradients=[(1000.0, 2500.0, 0.02), (5000.0, 7500.0, -0.015)])
     totals, record = assert_twin_matches(vehicle, section, 0.9, 5600.0)
-    assert totals[0] == OK and COAST in record["regime"] and BRAKE in record["regime"]
+    assert totals.status == OK and COAST in record["regime"] and BRAKE in record["regime"]
 
 
 def test_simple_vehicle_stalls_mid_climb():
@@ -386,7 +394,7 @@ def test_simple_vehicle_stalls_mid_climb():
     vehicle = simple_vehicle(mass_kg=80000.0, force_max_n=60000.0, power_max_w=600e3)
     totals, record = assert_twin_matches(vehicle, one_section(3000.0, gradients=[(300.0, 2500.0, 0.08)]),
                                          1.0, NO_COAST)
-    assert totals[0] == STALL and totals[5] > 0
+    assert totals.status == STALL and totals.steps > 0
 
 
 # ---------------------------------------------------------------------------------------------
@@ -399,23 +407,23 @@ def test_simple_vehicle_stalls_mid_climb():
 ])
 def test_hybrid_maintalbahn(index, x, p_va, soc0):
     totals, record = assert_twin_matches(HYBRID, MAINTALBAHN.sections[index], p_va, NO_COAST, x=x, soc0=soc0)
-    assert totals[0] == OK and totals[8] > 0.0  # it arrived and recuperated
+    assert totals.status == OK and totals.recuperated_j > 0.0  # it arrived and recuperated
     assert set(np.unique(record["mode"])) <= {1, 2, 3, 4, 5, 6} and 6 in record["mode"]
 
 
 @pytest.mark.parametrize("index, x, p_va", [(1, -1.0, 1.0), (5, -0.6, 0.7), (9, -0.25, 0.5), (20, -0.85, 0.9)])
 def test_hybrid_maintalbahn_charging(index, x, p_va):
     totals, record = assert_twin_matches(LOSSLESS_C1, MAINTALBAHN.sections[index], p_va, NO_COAST, x=x, soc0=0.5)
-    assert 4 in record["mode"] and totals[7] > 0.5  # charged while pulling
+    assert 4 in record["mode"] and totals.soc_end > 0.5  # charged while pulling
 
 
 def test_hybrid_with_the_mg_disabled_is_its_diesel():
     vehicle = HYBRID.replace(mg_enabled=False)
     section = MAINTALBAHN.sections[3]
     totals, record = assert_twin_matches(vehicle, section, 0.8, 0.6 * section.length_m, x=0.7, soc0=0.4)
-    assert totals[7] == 0.4 and totals[8] == 0.0  # x and SOC ignored
+    assert totals.soc_end == 0.4 and totals.recuperated_j == 0.0  # x and SOC ignored
     diesel, _ = assert_twin_matches(HYBRID.as_diesel(), section, 0.8, 0.6 * section.length_m)
-    assert totals[:7] == diesel[:7]
+    assert totals._replace(soc_end=None) == diesel._replace(soc_end=None)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -536,7 +544,7 @@ def test_random_lines(seed):
             s_cr = rng.uniform(0.0, section.length_m)
             q = rng.uniform(0.5, 1.0)
             totals, _ = assert_twin_matches(vehicle, section, p_va, s_cr, q)
-            assert totals[0] == OK
+            assert totals.status == OK
 
 
 @pytest.mark.parametrize("seed", range(12))
@@ -548,7 +556,7 @@ def test_random_lines_hybrid(seed):
         vehicle = HYBRID if x >= 0.0 else LOSSLESS_C1
         p_va, q, soc0 = rng.uniform(0.3, 1.0), rng.uniform(0.5, 1.0), rng.uniform(SOC_MIN, SOC_MAX)
         totals, _ = assert_twin_matches(vehicle, section, p_va, NO_COAST, q, x=x, soc0=soc0)
-        assert totals[0] == OK
+        assert totals.status == OK
 
 
 # ---------------------------------------------------------------------------------------------
@@ -562,21 +570,29 @@ def kernel_args(vehicle, section):
 
 
 def run_time(vehicle, section, p_va, s_cr):
-    return ref.simulate_reference(vehicle, section, p_va, s_cr, soc0=default_soc(vehicle, None))[0][1]
+    return ref.simulate_reference(vehicle, section, p_va, s_cr, soc0=default_soc(vehicle, None))[0].time_s
 
 
 def fastest_time(vehicle, section):
     return run_time(vehicle, section, 1.0, NO_COAST)
 
 
+def limits(max_steps, p_tol=P_TOL, t_tol=T_TOL, s_cr_tol_m=X_TOL, max_iter=MAX_ITER, soc_tol=SOC_TOL, q_tol=0.1,
+           x_tol=1e-9):
+    """The kernels' settings record for the twin's explicit tolerances (p_va in [P_FLOOR, 1])."""
+    return SearchLimits(max_steps=max_steps, p_floor=P_FLOOR, p_ceil=1.0, p_tol=p_tol, q_tol=q_tol, t_tol=t_tol,
+                        s_cr_tol_m=s_cr_tol_m, x_tol=x_tol, soc_tol=soc_tol, max_iter=max_iter)
+
+
 def assert_same_search_result(twin, kernel, counts):
-    """Equal statuses and counts (the positions ``counts``), floats to 1e-9."""
-    assert len(twin) == len(kernel)
-    for i, (t, k) in enumerate(zip(twin, kernel)):
-        if i in counts:
-            assert t == k, f"entry {i}"
+    """The same record; equal statuses and counts (the fields ``counts``), floats to 1e-9."""
+    assert type(twin) is type(kernel)
+    for name in kernel._fields:
+        t, k = getattr(twin, name), getattr(kernel, name)
+        if name in counts:
+            assert t == k, name
         else:
-            np.testing.assert_allclose(t, k, rtol=RTOL, atol=ATOL, err_msg=f"entry {i}")
+            np.testing.assert_allclose(t, k, rtol=RTOL, atol=ATOL, err_msg=name)
 
 
 @pytest.mark.parametrize("vehicle, index, p_va, where, status", [
@@ -592,28 +608,28 @@ def test_solve_cruise_end(vehicle, index, p_va, where, status):
     target = t_fast + where * (t_slow - t_fast) + (1.0 if status == SEARCH_EARLY else 0.0)
     n = max_steps_for(section)
     x, soc0 = (0.6, 0.7) if is_hybrid(vehicle) else (0.0, 0.5)
-    kernel = solve_cruise_end(*kernel_args(vehicle, section), p_va, 1.0, target, n, T_TOL, X_TOL, MAX_ITER, x, soc0)
+    kernel = solve_cruise_end(*kernel_args(vehicle, section), p_va, 1.0, target, limits(n), x, soc0)
     twin = ref.solve_cruise_end_reference(vehicle, section, p_va, 1.0, target, n, T_TOL, X_TOL, MAX_ITER, x, soc0)
-    assert twin[0] == status
-    assert_same_search_result(twin, kernel, counts=(0, 4))
+    assert twin.status == status
+    assert_same_search_result(twin, kernel, counts=("status", "simulations"))
     if status == SEARCH_OK:
-        assert twin[4] > 3  # the bisection ran
+        assert twin.simulations > 3  # the bisection ran
 
 
 def test_feasible_p_range_and_fuel_at():
     section = MAINTALBAHN.sections[6]
     target = 1.1 * fastest_time(VT642, section)
     n = max_steps_for(section)
-    kernel = feasible_p_range(*kernel_args(VT642, section), 1.0, target, n, P_FLOOR, 1.0, P_TOL, MAX_ITER)
+    kernel = feasible_p_range(*kernel_args(VT642, section), 1.0, target, limits(n))
     twin = ref.feasible_p_range_reference(VT642, section, 1.0, target, n, P_FLOOR, 1.0, P_TOL, MAX_ITER)
-    assert twin[0] == SEARCH_OK and twin[1] < twin[2]
-    assert_same_search_result(twin, kernel, counts=(0, 3))
-    for p_va in (twin[1], 0.5 * (twin[1] + twin[2]), 0.02):
-        args = (p_va, 1.0, target, 0.5, False, n, T_TOL, X_TOL, MAX_ITER, SOC_TOL)
-        kernel = fuel_at(*kernel_args(VT642, section), *args)
-        twin = ref.fuel_at_reference(VT642, section, *args)
-        assert_same_search_result(twin, kernel, counts=(6,))
-    assert math.isinf(twin[0])  # p_va = 0.02 cannot make the time
+    assert twin.status == SEARCH_OK and twin.p_min < twin.p_max
+    assert_same_search_result(twin, kernel, counts=("status", "simulations"))
+    for p_va in (twin.p_min, 0.5 * (twin.p_min + twin.p_max), 0.02):
+        kernel = fuel_at(*kernel_args(VT642, section), p_va, 1.0, target, 0.5, False, limits(n))
+        twin = ref.fuel_at_reference(VT642, section, p_va, 1.0, target, 0.5, False, n, T_TOL, X_TOL, MAX_ITER,
+                                     SOC_TOL)
+        assert_same_search_result(twin, kernel, counts=("simulations",))
+    assert math.isinf(twin.cost)  # p_va = 0.02 cannot make the time
 
 
 @pytest.mark.parametrize("vehicle, index, factor", [
@@ -624,12 +640,12 @@ def test_optimise_section(vehicle, index, factor):
     target = factor * fastest_time(vehicle, section)
     n = max_steps_for(section)
     args = (1.0, target, 0.5, False, n, P_FLOOR, 1.0, P_TOL, T_TOL, X_TOL, MAX_ITER, SOC_TOL)
-    kernel = optimise_section(*kernel_args(vehicle, section), *args)
+    kernel = optimise_section(*kernel_args(vehicle, section), *args[:4], limits(n))
     twin = ref.optimise_section_reference(vehicle, section, *args)
-    assert twin[0] == (SEARCH_OK if factor > 1.0 else SEARCH_INFEASIBLE)
-    assert_same_search_result(twin, kernel, counts=(0, 8, 9))
-    if twin[0] == SEARCH_OK:
-        assert twin[9] > 0  # the golden section ran
+    assert twin.status == (SEARCH_OK if factor > 1.0 else SEARCH_INFEASIBLE)
+    assert_same_search_result(twin, kernel, counts=("status", "simulations", "iterations"))
+    if twin.status == SEARCH_OK:
+        assert twin.iterations > 0  # the golden section ran
 
 
 # the hybrid's searches: balance_soc on its own, then inside optimise_section and optimise_braking
@@ -642,17 +658,23 @@ def test_balance_soc(vehicle, index, p_va, s_cr_share, soc0, status):
     section = MAINTALBAHN.sections[index]
     s_cr = NO_COAST if s_cr_share is None else s_cr_share * section.length_m
     args = (p_va, s_cr, 1.0, soc0, max_steps_for(section), SOC_TOL, 1e-9, MAX_ITER)
-    kernel = balance_soc(*kernel_args(vehicle, section), *args)
+    kernel = balance_soc(*kernel_args(vehicle, section), *args[:4], limits(max_steps_for(section)))
     twin = ref.balance_soc_reference(vehicle, section, *args)
-    assert twin[0] == status
-    assert_same_search_result(twin, kernel, counts=(0, 6))
+    assert twin.status == status
+    assert_same_search_result(twin, kernel, counts=("status", "simulations"))
     if status == SEARCH_OK:
-        assert abs(twin[4] - soc0) <= SOC_TOL and -1.0 < twin[1] < 1.0 and twin[6] > 3  # false position ran
+        assert abs(twin.soc_end - soc0) <= SOC_TOL and -1.0 < twin.x < 1.0 and twin.simulations > 3  # false position ran
 
 
 # loose tolerances keep the plain-Python nested searches within seconds
 HYBRID_SEARCH = dict(p_tol=0.005, t_tol=0.5, x_tol=0.5, max_iter=40, soc_tol=1e-4)
 SHORT = one_section(700.0)
+
+
+def hybrid_limits(section):
+    s = HYBRID_SEARCH
+    return limits(max_steps_for(section), p_tol=s["p_tol"], t_tol=s["t_tol"], s_cr_tol_m=s["x_tol"],
+                  max_iter=s["max_iter"], soc_tol=s["soc_tol"])
 
 
 @pytest.mark.parametrize("factor", [1.2, 0.95], ids=["ok", "infeasible"])
@@ -661,13 +683,13 @@ def test_optimise_section_balanced(factor):
     target = factor * fastest_time(NEUTRAL_HYBRID, SHORT)
     args = (1.0, target, 0.55, True, max_steps_for(SHORT), P_FLOOR, 1.0, s["p_tol"], s["t_tol"], s["x_tol"],
             s["max_iter"], s["soc_tol"])
-    kernel = optimise_section(*kernel_args(NEUTRAL_HYBRID, SHORT), *args)
+    kernel = optimise_section(*kernel_args(NEUTRAL_HYBRID, SHORT), *args[:4], hybrid_limits(SHORT))
     twin = ref.optimise_section_reference(NEUTRAL_HYBRID, SHORT, *args)
-    assert twin[0] == (SEARCH_OK if factor > 1.0 else SEARCH_INFEASIBLE)
-    assert_same_search_result(twin, kernel, counts=(0, 8, 9))
-    if twin[0] == SEARCH_OK:
-        assert abs(twin[6] - 0.55) <= s["soc_tol"] and twin[3] != 0.0  # balanced by a boosting factor
-        assert twin[9] > 0  # the golden section ran
+    assert twin.status == (SEARCH_OK if factor > 1.0 else SEARCH_INFEASIBLE)
+    assert_same_search_result(twin, kernel, counts=("status", "simulations", "iterations"))
+    if twin.status == SEARCH_OK:
+        assert abs(twin.soc_end - 0.55) <= s["soc_tol"] and twin.x != 0.0  # balanced by a boosting factor
+        assert twin.iterations > 0  # the golden section ran
 
 
 def test_optimise_braking():
@@ -675,11 +697,11 @@ def test_optimise_braking():
     target = 1.2 * fastest_time(NEUTRAL_HYBRID, SHORT)
     args = (target, 0.55, max_steps_for(SHORT), P_FLOOR, s["p_tol"], 0.1, s["t_tol"], s["x_tol"], s["max_iter"],
             s["soc_tol"])
-    kernel = optimise_braking(*kernel_args(NEUTRAL_HYBRID, SHORT), *args)
+    kernel = optimise_braking(*kernel_args(NEUTRAL_HYBRID, SHORT), target, 0.55, hybrid_limits(SHORT))
     twin = ref.optimise_braking_reference(NEUTRAL_HYBRID, SHORT, *args)
-    assert twin[0] == SEARCH_OK
-    assert_same_search_result(twin, kernel, counts=(0, 9))
-    assert twin[1] < 1.0 and twin[9] > 100  # a softer braking won; the nested searches ran
+    assert twin.status == SEARCH_OK
+    assert_same_search_result(twin, kernel, counts=("status", "simulations"))
+    assert twin.q < 1.0 and twin.simulations > 100  # a softer braking won; the nested searches ran
 
 
 # ---------------------------------------------------------------------------------------------
@@ -763,10 +785,10 @@ def test_balanced_search_agrees_on_the_builtin_hybrid():
     target = 1.2 * fastest_time(HYBRID.replace(mg_enabled=False), SHORT)
     args = (1.0, target, SOC_START, True, max_steps_for(SHORT), P_FLOOR, 1.0, s["p_tol"], s["t_tol"], s["x_tol"],
             s["max_iter"], s["soc_tol"])
-    kernel = optimise_section(*kernel_args(HYBRID, SHORT), *args)
+    kernel = optimise_section(*kernel_args(HYBRID, SHORT), *args[:4], hybrid_limits(SHORT))
     twin = ref.optimise_section_reference(HYBRID, SHORT, *args)
-    assert twin[0] == SEARCH_OK
-    assert_same_search_result(twin, kernel, counts=(0, 8, 9))
+    assert twin.status == SEARCH_OK
+    assert_same_search_result(twin, kernel, counts=("status", "simulations", "iterations"))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -807,7 +829,7 @@ def crawl_vehicle():
 def test_overrun_status_agrees():
     section = one_section(2000.0, ((None, None, 72.0),))
     totals, _ = assert_twin_matches(crawl_vehicle(), section, 1.0, 1801.805, max_steps=2000)
-    assert totals[0] == OK
+    assert totals.status == OK
 
 
 def test_curve_crossing_found_when_the_speed_reaches_zero_in_the_phase():
