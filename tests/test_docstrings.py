@@ -126,3 +126,13 @@ def test_the_checker_reads_numpydoc():
     assert set(got) == {"a", "b", "changes"}
     assert got["a"] == ("float", "Lengths [m].")
     assert len(OBJECTS) > 40
+
+
+def test_nomenclature_lists_the_kernel_parameters():
+    """docs/nomenclature.md carries the table generated from the one parameter declaration."""
+    from pathlib import Path
+
+    from fastrail.kernels.params import parameter_table
+
+    text = (Path(__file__).resolve().parent.parent / "docs" / "nomenclature.md").read_text()
+    assert parameter_table() in text

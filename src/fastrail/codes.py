@@ -7,7 +7,7 @@ They are plain module-level ints so that Numba folds them into the compiled code
 KIND_SIMPLE = 0
 KIND_HYDRO = 1
 
-# supply of the simple kind's electric traction (vp[EL_SRC])
+# supply of the simple kind's electric traction (kernels.params.Drive.supply)
 SRC_WIRE = 0
 SRC_BATTERY = 1
 SRC_GENSET = 2

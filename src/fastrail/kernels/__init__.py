@@ -1,5 +1,7 @@
-"""Compiled kernels: flat arrays and scalars in, numbers or preallocated arrays out; no objects, no I/O.
+"""Compiled kernels: named records, arrays and scalars in, named records or preallocated arrays out;
+no Python objects beyond ``typing.NamedTuple`` records, no I/O.
 
 The Python API (``fastrail.optimise`` and friends) validates input, packs it with
-``fastrail.packing`` and calls these; ``fastrail.reference`` is their slow plain-Python twin.
+``fastrail.packing`` into the records of ``kernels.params`` and calls these; ``fastrail.reference``
+is their slow plain-Python twin.
 """

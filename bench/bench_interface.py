@@ -1,0 +1,168 @@
+"""Side-by-side step cost and cold compile time of this checkout against another one (e.g. the code
+before a kernel-interface change).
+
+    python bench/bench_interface.py --ref /path/to/other/checkout [--pairs 5] [--repeat 5] [--no-compile]
+
+Every figure is measured in fresh processes, the two checkouts in turn (A B A B ...), and the ratio
+new / ref is taken pair by pair, so a drift of the machine's speed cancels; medians are reported.
+
+* ns per simulated 1 s step (diesel VT642, parallel hybrid, simple vehicle): ``simulate`` called
+  from compiled code as in ``bench.py``, a median over ``--repeat`` rounds after a warm-up;
+* cold compile: import, ``time_optimal`` and ``optimise`` of Table I (diesel) in a fresh process
+  with an empty ``NUMBA_CACHE_DIR``, then one ``run`` per other family (simple, hybrid);
+* warm start: the same in a second process on that cache (it must load, not compile).
+
+The snippets use only what both interfaces share (``simulate(...)[5]`` is the step count of the old
+tuple and of the new ``RunTotals``), so any two checkouts of fastrail can be compared.
+"""
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent.parent
+
+_STEPS = r"""
+import json, statistics, time
+import numba, numpy as np
+import fastrail
+from fastrail.kernels.layout import NREC
+from fastrail.kernels.section import NO_COAST, simulate
+from fastrail.packing import max_steps_for, pack_section, pack_vehicle
+
+@numba.njit(cache=False)
+def many(veh, sec, length, p_va, s_cr, max_steps, n, x, soc0):
+    steps = 0
+    empty = np.empty((NREC, 0))
+    for _ in range(n):
+        steps += simulate(veh, sec, length, p_va, s_cr, 1.0, x, soc0, max_steps, empty)[5]
+    return steps
+
+def ns_per_step(vehicle, track, repeat, x=0.0, soc0=0.5):
+    veh = pack_vehicle(vehicle)
+    cases = []
+    for sec in track.sections:
+        cases.append((pack_section(sec), sec.length_m, 1.0, NO_COAST, max_steps_for(sec)))
+        cases.append((pack_section(sec), sec.length_m, 0.7, 0.5 * sec.length_m, max_steps_for(sec)))
+    n = 100
+    steps = sum(many(veh, c[0], c[1], c[2], c[3], c[4], 1, x, soc0) for c in cases) * n
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        for c in cases:
+            many(veh, c[0], c[1], c[2], c[3], c[4], n, x, soc0)
+        times.append(time.perf_counter() - t0)
+    return 1e9 * statistics.median(times) / steps
+
+track = fastrail.load_track("maintalbahn")
+simple = fastrail.SimpleVehicle(mass_kg=88000.0, rot_factor=1.08, force_max_n=94400.0, power_max_w=440e3,
+                                brake_decel_m_s2=0.9, davis_a_n=2070.0, davis_b_n_s_m=0.0,
+                                davis_c_n_s2_m2=3.3, efficiency=0.3, speed_max_m_s=33.33)
+hybrid = fastrail.load_vehicle("vt642-hybrid")
+out = {"diesel": ns_per_step(fastrail.load_vehicle("vt642"), track, REPEAT),
+       "hybrid": ns_per_step(hybrid, track, REPEAT, x=0.2, soc0=hybrid.battery.soc_start),
+       "simple": ns_per_step(simple, track, REPEAT)}
+print(json.dumps(out))
+"""
+
+_COLD = r"""
+import json, time
+t0 = time.perf_counter()
+import fastrail
+from fastrail.kernels.section import NO_COAST, run, simulate
+from fastrail.packing import max_steps_for, pack_section, pack_vehicle
+t1 = time.perf_counter()
+track = fastrail.load_track("maintalbahn")
+fastrail.time_optimal(fastrail.load_vehicle("vt642"), track)
+fastrail.optimise(fastrail.load_vehicle("vt642"), track, reserve=0.10, n_jobs=1)
+t2 = time.perf_counter()
+sec = track.sections[0]
+simple = fastrail.SimpleVehicle(mass_kg=88000.0, rot_factor=1.08, force_max_n=94400.0, power_max_w=440e3,
+                                brake_decel_m_s2=0.9, davis_a_n=2070.0, davis_b_n_s_m=0.0,
+                                davis_c_n_s2_m2=3.3, efficiency=0.3, speed_max_m_s=33.33)
+for v in (simple, fastrail.load_vehicle("vt642-hybrid")):
+    run(pack_vehicle(v), pack_section(sec), sec.length_m, 1.0, NO_COAST, 1.0, 0.0, 0.5, max_steps_for(sec))
+t3 = time.perf_counter()
+hits = sum(run.stats.cache_hits.values()) + sum(simulate.stats.cache_hits.values())
+print(json.dumps({"import_s": t1 - t0, "table_i_s": t2 - t1, "other_families_s": t3 - t2, "total_s": t3 - t0,
+                  "cache_hits": hits}))
+"""
+
+
+def _run(tree, code, env_extra=None):
+    env = dict(os.environ)
+    env["PYTHONPATH"] = str(Path(tree) / "src")
+    env.update(env_extra or {})
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True,
+                         cwd=tempfile.gettempdir())
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def _cold(tree):
+    """(cold figures, warm figures): a fresh empty cache, then a second process on it."""
+    with tempfile.TemporaryDirectory() as cache:
+        cold = _run(tree, _COLD, {"NUMBA_CACHE_DIR": cache})
+        warm = _run(tree, _COLD, {"NUMBA_CACHE_DIR": cache})
+    return cold, warm
+
+
+def _summary(pairs, key):
+    ref = [p[0][key] for p in pairs]
+    new = [p[1][key] for p in pairs]
+    ratios = [n / r for r, n in zip(ref, new)]
+    return {"ref_median": statistics.median(ref), "new_median": statistics.median(new),
+            "ratio_median": statistics.median(ratios), "ratio_min": min(ratios), "ratio_max": max(ratios)}
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--ref", required=True, help="the other checkout (its src/ is put on PYTHONPATH)")
+    ap.add_argument("--new", default=str(HERE), help="this checkout (default: the one holding this script)")
+    ap.add_argument("--pairs", type=int, default=5, help="A B pairs per figure (default 5)")
+    ap.add_argument("--repeat", type=int, default=5, help="timed rounds per step-cost process (default 5)")
+    ap.add_argument("--no-compile", action="store_true", help="skip the cold compile figures")
+    ap.add_argument("--json", help="also write the figures to this JSON file")
+    args = ap.parse_args(argv)
+    res = {"ref": args.ref, "new": args.new, "pairs": args.pairs}
+    steps = _STEPS.replace("REPEAT", str(args.repeat))
+    step_pairs = []
+    for i in range(args.pairs):
+        a = _run(args.ref, steps)
+        b = _run(args.new, steps)
+        step_pairs.append((a, b))
+        print(f"  pair {i + 1}: ns/step ref {a} new {b}", flush=True)
+    for fam in ("diesel", "hybrid", "simple"):
+        res[f"ns_per_step_{fam}"] = _summary(step_pairs, fam)
+    if not args.no_compile:
+        cold_pairs, warm_pairs = [], []
+        for i in range(args.pairs):
+            ca, wa = _cold(args.ref)
+            cb, wb = _cold(args.new)
+            cold_pairs.append((ca, cb))
+            warm_pairs.append((wa, wb))
+            print(f"  pair {i + 1}: cold ref {ca['total_s']:.1f} s new {cb['total_s']:.1f} s; warm ref "
+                  f"{wa['total_s']:.1f} s (cache hits {wa['cache_hits']}) new {wb['total_s']:.1f} s "
+                  f"(cache hits {wb['cache_hits']})", flush=True)
+        for key in ("total_s", "table_i_s", "other_families_s"):
+            res[f"cold_{key}"] = _summary(cold_pairs, key)
+        res["warm_total_s"] = _summary(warm_pairs, "total_s")
+        res["warm_cache_hits_new"] = [w[1]["cache_hits"] for w in warm_pairs]
+    print(f"fastrail interface bench: new = {args.new}, ref = {args.ref}; medians of {args.pairs} pairs, "
+          "ratio = new / ref pair by pair (min-max)")
+    for key, v in res.items():
+        if isinstance(v, dict):
+            print(f"  {key:<28} ref {v['ref_median']:9.2f}  new {v['new_median']:9.2f}  ratio "
+                  f"{v['ratio_median']:.3f} ({v['ratio_min']:.3f}-{v['ratio_max']:.3f})")
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump(res, fh, indent=2)
+    return res
+
+
+if __name__ == "__main__":
+    main()
