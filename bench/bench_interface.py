@@ -6,14 +6,15 @@ before a kernel-interface change).
 Every figure is measured in fresh processes, the two checkouts in turn (A B A B ...), and the ratio
 new / ref is taken pair by pair, so a drift of the machine's speed cancels; medians are reported.
 
-* ns per simulated 1 s step (diesel VT642, parallel hybrid, simple vehicle): ``simulate`` called
-  from compiled code as in ``bench.py``, a median over ``--repeat`` rounds after a warm-up;
+* ns per simulated 1 s step (diesel VT642, parallel hybrid, simple vehicle): each checkout's own
+  ``bench.ns_per_step`` (``simulate`` called from compiled code), a median over ``--repeat`` rounds
+  after a warm-up;
 * cold compile: import, ``time_optimal`` and ``optimise`` of Table I (diesel) in a fresh process
   with an empty ``NUMBA_CACHE_DIR``, then one ``run`` per other family (simple, hybrid);
 * warm start: the same in a second process on that cache (it must load, not compile).
 
-The snippets use only what both interfaces share (``simulate(...)[5]`` is the step count of the old
-tuple and of the new ``RunTotals``), so any two checkouts of fastrail can be compared.
+The cold snippet uses only what the old and the new interface share, so any two checkouts of fastrail
+with a ``bench/bench.py`` can be compared.
 """
 
 import argparse
@@ -27,46 +28,21 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent.parent
 
+_SIMPLE = """fastrail.SimpleVehicle(mass_kg=88000.0, rot_factor=1.08, force_max_n=94400.0, power_max_w=440e3,
+    brake_decel_m_s2=0.9, davis_a_n=2070.0, davis_b_n_s_m=0.0, davis_c_n_s2_m2=3.3, efficiency=0.3,
+    speed_max_m_s=33.33)"""
+
+# each checkout's own bench.ns_per_step (simulate called from compiled code, medians after a warm-up)
 _STEPS = r"""
-import json, statistics, time
-import numba, numpy as np
+import json, sys
+sys.path.insert(0, BENCH_DIR)
 import fastrail
-from fastrail.kernels.layout import NREC
-from fastrail.kernels.section import NO_COAST, simulate
-from fastrail.packing import max_steps_for, pack_section, pack_vehicle
-
-@numba.njit(cache=False)
-def many(veh, sec, length, p_va, s_cr, max_steps, n, x, soc0):
-    steps = 0
-    empty = np.empty((NREC, 0))
-    for _ in range(n):
-        steps += simulate(veh, sec, length, p_va, s_cr, 1.0, x, soc0, max_steps, empty)[5]
-    return steps
-
-def ns_per_step(vehicle, track, repeat, x=0.0, soc0=0.5):
-    veh = pack_vehicle(vehicle)
-    cases = []
-    for sec in track.sections:
-        cases.append((pack_section(sec), sec.length_m, 1.0, NO_COAST, max_steps_for(sec)))
-        cases.append((pack_section(sec), sec.length_m, 0.7, 0.5 * sec.length_m, max_steps_for(sec)))
-    n = 100
-    steps = sum(many(veh, c[0], c[1], c[2], c[3], c[4], 1, x, soc0) for c in cases) * n
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        for c in cases:
-            many(veh, c[0], c[1], c[2], c[3], c[4], n, x, soc0)
-        times.append(time.perf_counter() - t0)
-    return 1e9 * statistics.median(times) / steps
-
+from bench import ns_per_step
 track = fastrail.load_track("maintalbahn")
-simple = fastrail.SimpleVehicle(mass_kg=88000.0, rot_factor=1.08, force_max_n=94400.0, power_max_w=440e3,
-                                brake_decel_m_s2=0.9, davis_a_n=2070.0, davis_b_n_s_m=0.0,
-                                davis_c_n_s2_m2=3.3, efficiency=0.3, speed_max_m_s=33.33)
 hybrid = fastrail.load_vehicle("vt642-hybrid")
-out = {"diesel": ns_per_step(fastrail.load_vehicle("vt642"), track, REPEAT),
-       "hybrid": ns_per_step(hybrid, track, REPEAT, x=0.2, soc0=hybrid.battery.soc_start),
-       "simple": ns_per_step(simple, track, REPEAT)}
+out = {"diesel": ns_per_step(fastrail.load_vehicle("vt642"), track, REPEAT)[0],
+       "hybrid": ns_per_step(hybrid, track, REPEAT, x=0.2, soc0=hybrid.battery.soc_start)[0],
+       "simple": ns_per_step(SIMPLE, track, REPEAT)[0]}
 print(json.dumps(out))
 """
 
@@ -82,16 +58,13 @@ fastrail.time_optimal(fastrail.load_vehicle("vt642"), track)
 fastrail.optimise(fastrail.load_vehicle("vt642"), track, reserve=0.10, n_jobs=1)
 t2 = time.perf_counter()
 sec = track.sections[0]
-simple = fastrail.SimpleVehicle(mass_kg=88000.0, rot_factor=1.08, force_max_n=94400.0, power_max_w=440e3,
-                                brake_decel_m_s2=0.9, davis_a_n=2070.0, davis_b_n_s_m=0.0,
-                                davis_c_n_s2_m2=3.3, efficiency=0.3, speed_max_m_s=33.33)
-for v in (simple, fastrail.load_vehicle("vt642-hybrid")):
+for v in (SIMPLE, fastrail.load_vehicle("vt642-hybrid")):
     run(pack_vehicle(v), pack_section(sec), sec.length_m, 1.0, NO_COAST, 1.0, 0.0, 0.5, max_steps_for(sec))
 t3 = time.perf_counter()
 hits = sum(run.stats.cache_hits.values()) + sum(simulate.stats.cache_hits.values())
 print(json.dumps({"import_s": t1 - t0, "table_i_s": t2 - t1, "other_families_s": t3 - t2, "total_s": t3 - t0,
                   "cache_hits": hits}))
-"""
+""".replace("SIMPLE", _SIMPLE)
 
 
 def _run(tree, code, env_extra=None):
@@ -129,11 +102,11 @@ def main(argv=None):
     ap.add_argument("--json", help="also write the figures to this JSON file")
     args = ap.parse_args(argv)
     res = {"ref": args.ref, "new": args.new, "pairs": args.pairs}
-    steps = _STEPS.replace("REPEAT", str(args.repeat))
+    steps = _STEPS.replace("REPEAT", str(args.repeat)).replace("SIMPLE", _SIMPLE)
     step_pairs = []
     for i in range(args.pairs):
-        a = _run(args.ref, steps)
-        b = _run(args.new, steps)
+        a = _run(args.ref, steps.replace("BENCH_DIR", repr(str(Path(args.ref) / "bench"))))
+        b = _run(args.new, steps.replace("BENCH_DIR", repr(str(Path(args.new) / "bench"))))
         step_pairs.append((a, b))
         print(f"  pair {i + 1}: ns/step ref {a} new {b}", flush=True)
     for fam in ("diesel", "hybrid", "simple"):

@@ -324,31 +324,12 @@ class Evaluation(NamedTuple):
     simulations: int
 
 
-class SearchResult(NamedTuple):
-    """``optimise_section``: the fuel-optimal driving of one subsection."""
-
-    status: int
-    p_va: float
-    s_cr_m: float
-    x: float
-    time_s: float
-    cost: float
-    soc_end: float
-    recuperated_j: float
-    simulations: int
-    iterations: int
-
-
-class BrakingResult(NamedTuple):
-    """``optimise_braking``: Hybrid 2, the braking-force factor q around ``optimise_section``."""
-
-    status: int
-    q: float
-    p_va: float
-    s_cr_m: float
-    x: float
-    time_s: float
-    cost: float
-    soc_end: float
-    recuperated_j: float
-    simulations: int
+_PLAN = [("p_va", float), ("s_cr_m", float), ("x", float), ("time_s", float), ("cost", float), ("soc_end", float),
+         ("recuperated_j", float), ("simulations", int)]
+SearchResult = _record("SearchResult", [("status", int), *_PLAN, ("iterations", int)],
+                       "``optimise_section``: the fuel-optimal driving of one subsection (status, the plan, "
+                       "its time, cost, final SOC and recuperated energy, simulations and golden-section "
+                       "iterations).")
+BrakingResult = _record("BrakingResult", [("status", int), ("q", float), *_PLAN],
+                        "``optimise_braking``: Hybrid 2, the braking-force factor q around "
+                        "``optimise_section`` and the plan at the best q.")

@@ -202,7 +202,7 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
     i_lim = 0
     i_grd = 0
     i_tgt = 0
-    fuel = 0.0
+    cost = 0.0  # fuel [kg] or energy [J] by family (kernels.params)
     w_trac = 0.0
     w_brake = 0.0
     status = STEP_CAP
@@ -240,7 +240,7 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
         v0 = v
         regime0 = regime
         engaged = False
-        step_fuel = 0.0
+        step_cost = 0.0
         step_wt = 0.0
         step_wb = 0.0
         step_wres = 0.0
@@ -445,13 +445,13 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
                             mode = 2
                             p_e = p_idle
                             w_eng = w_idle
-                    step_fuel += body.n_units * rate * tau
+                    step_cost += body.n_units * rate * tau
                     t_eng = p_e / w_eng
                 else:
                     # electric traction: wheel work / efficiency from the supply, plus the auxiliaries
                     p_sup = f_net * (v + 0.5 * a * tau) / drv.efficiency + drv.aux_power_w  # = (f_net ds / eff) / tau + aux
                     if genset:
-                        step_fuel += table(p_sup, de_inv, de_fuel) * tau
+                        step_cost += table(p_sup, de_inv, de_fuel) * tau
                         w_eng = table(p_sup, de_inv, de_speed)
                         t_eng = p_sup / drv.generator_efficiency / w_eng  # generator shaft torque of the whole set
                         e_sup += p_sup * tau
@@ -460,8 +460,8 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
                         p_batt = p_sup
                         i_b = battery_current(p_batt, u0, bat.resistance_ohm)
                     else:
-                        step_fuel += f_net * ds / drv.efficiency
-                        step_fuel += drv.aux_power_w * tau
+                        step_cost += f_net * ds / drv.efficiency
+                        step_cost += drv.aux_power_w * tau
                         e_sup += f_net * ds / drv.efficiency + drv.aux_power_w * tau
             else:
                 if f_net < 0.0:
@@ -490,9 +490,9 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
                         mode = 6
                         if p_mg < -p_in * c2_eta:
                             p_e = ((-p_in - p_mg / c2_eta) / c1_eta + eng.aux_power_w) * inv_1mpm
-                            step_fuel += body.n_units * fuel_rate(eng, w_g, p_e) * tau
+                            step_cost += body.n_units * fuel_rate(eng, w_g, p_e) * tau
                         else:
-                            step_fuel += idle_rate * tau
+                            step_cost += idle_rate * tau
                     else:
                         # coasting or standing (mode 5): clutches open, the engine idles
                         p_mg, p_el, p_dc, p_batt, i_b, on = hybrid_power(
@@ -500,9 +500,9 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
                         mode = 5
                         # at the SOC floor the engine drives the M/G for the electrical auxiliaries
                         p_e = p_idle - p_mg / (c1_eta * c2_eta) * inv_1mpm if on else p_idle
-                        step_fuel += body.n_units * fuel_rate(eng, w_idle, p_e) * tau
+                        step_cost += body.n_units * fuel_rate(eng, w_idle, p_e) * tau
                 elif hydro:
-                    step_fuel += idle_rate * tau
+                    step_cost += idle_rate * tau
                 else:
                     # the electric brake takes the braking force within its caps (power at the phase's
                     # highest speed); the friction brake the rest. It returns regen of its work.
@@ -512,7 +512,7 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
                         if -f_net > cap:
                             f_e = -cap
                     if genset:
-                        step_fuel += table(drv.aux_power_w, de_inv, de_fuel) * tau  # no recovery: the set feeds the auxiliaries
+                        step_cost += table(drv.aux_power_w, de_inv, de_fuel) * tau  # no recovery: the set feeds the auxiliaries
                         w_eng = table(drv.aux_power_w, de_inv, de_speed)
                         t_eng = drv.aux_power_w / drv.generator_efficiency / w_eng
                         e_sup += drv.aux_power_w * tau
@@ -532,8 +532,8 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
                             e_rec += p_back * tau
                             step_wrg -= f_e * ds
                     else:
-                        step_fuel += drv.regen_share * f_e * ds
-                        step_fuel += drv.aux_power_w * tau
+                        step_cost += drv.regen_share * f_e * ds
+                        step_cost += drv.aux_power_w * tau
                         e_sup += drv.aux_power_w * tau + drv.regen_share * f_e * ds
                         if f_e < 0.0:
                             e_rec -= drv.regen_share * f_e * ds
@@ -541,7 +541,7 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
             if bev:
                 # the battery is the supply: chemical energy U_oc I is the cost
                 soc -= i_b * tau / bat.capacity_as
-                step_fuel += u0 * i_b * tau
+                step_cost += u0 * i_b * tau
                 e_sup += p_batt * tau
                 e_batt += p_batt * tau
                 e_i += i_b * tau
@@ -609,7 +609,7 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
             rec[REC_REGIME, k] = regime0
             rec[REC_W_ENG, k] = w_eng
             rec[REC_T_ENG, k] = t_eng
-            rec[REC_FUEL_RATE, k] = step_fuel / dt if dt > 0.0 else 0.0
+            rec[REC_FUEL_RATE, k] = step_cost / dt if dt > 0.0 else 0.0
             rec[REC_F_TRAC, k] = step_wt / step_ds if step_ds > 0.0 else 0.0
             rec[REC_F_BRAKE, k] = step_wb / step_ds if step_ds > 0.0 else 0.0
             rec[REC_DT, k] = dt
@@ -629,7 +629,7 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
         if s > length + 1e-3:
             status = OVERRUN  # passed the stop: a planner bug, never a result
             break
-        fuel += step_fuel
+        cost += step_cost
         w_trac += step_wt
         w_brake += step_wb
         t += dt
@@ -637,7 +637,7 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
         if arrived:
             status = OK
             break
-    return RunTotals(status, t, fuel, w_trac, w_brake, k, s, soc, e_rec)
+    return RunTotals(status, t, cost, w_trac, w_brake, k, s, soc, e_rec)
 
 
 @jit
