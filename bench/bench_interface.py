@@ -7,10 +7,12 @@ Every figure is measured in fresh processes, the two checkouts in turn (A B A B 
 new / ref is taken pair by pair, so a drift of the machine's speed cancels; medians are reported.
 
 * ns per simulated 1 s step (diesel VT642, parallel hybrid, simple vehicle): each checkout's own
-  ``bench.ns_per_step`` (``simulate`` called from compiled code), a median over ``--repeat`` rounds
-  after a warm-up;
+  ``bench.ns_per_step`` (``simulate`` called from compiled code, a median of 3 after a warm-up), the
+  least of ``--repeat`` such figures per process (the families in turn; on a shared machine other
+  processes only ever add time);
 * cold compile: import, ``time_optimal`` and ``optimise`` of Table I (diesel) in a fresh process
-  with an empty ``NUMBA_CACHE_DIR``, then one ``run`` per other family (simple, hybrid);
+  with an empty ``NUMBA_CACHE_DIR``, then one ``run`` per other family (simple, hybrid): wall times
+  and the process's CPU time (``cpu_s``, the robust figure on a shared machine: compiling is serial);
 * warm start: the same in a second process on that cache (it must load, not compile).
 
 The cold snippet uses only what the old and the new interface share, so any two checkouts of fastrail
@@ -40,14 +42,20 @@ import fastrail
 from bench import ns_per_step
 track = fastrail.load_track("maintalbahn")
 hybrid = fastrail.load_vehicle("vt642-hybrid")
-out = {"diesel": ns_per_step(fastrail.load_vehicle("vt642"), track, REPEAT)[0],
-       "hybrid": ns_per_step(hybrid, track, REPEAT, x=0.2, soc0=hybrid.battery.soc_start)[0],
-       "simple": ns_per_step(SIMPLE, track, REPEAT)[0]}
+cases = {"diesel": (fastrail.load_vehicle("vt642"), 0.0, 0.5), "hybrid": (hybrid, 0.2, hybrid.battery.soc_start),
+         "simple": (SIMPLE, 0.0, 0.5)}
+# the least of REPEAT medians, the families in turn: other processes on a shared machine only ever add
+out = {k: [] for k in cases}
+for _ in range(REPEAT):
+    for k, (v, x, soc0) in cases.items():
+        out[k].append(ns_per_step(v, track, 3, x=x, soc0=soc0)[0])
+out = {k: min(v) for k, v in out.items()}
 print(json.dumps(out))
 """
 
 _COLD = r"""
 import json, time
+c0 = time.process_time()
 t0 = time.perf_counter()
 import fastrail
 from fastrail.kernels.section import NO_COAST, run, simulate
@@ -63,7 +71,7 @@ for v in (SIMPLE, fastrail.load_vehicle("vt642-hybrid")):
 t3 = time.perf_counter()
 hits = sum(run.stats.cache_hits.values()) + sum(simulate.stats.cache_hits.values())
 print(json.dumps({"import_s": t1 - t0, "table_i_s": t2 - t1, "other_families_s": t3 - t2, "total_s": t3 - t0,
-                  "cache_hits": hits}))
+                  "cpu_s": time.process_time() - c0, "cache_hits": hits}))
 """.replace("SIMPLE", _SIMPLE)
 
 
@@ -118,10 +126,11 @@ def main(argv=None):
             cb, wb = _cold(args.new)
             cold_pairs.append((ca, cb))
             warm_pairs.append((wa, wb))
-            print(f"  pair {i + 1}: cold ref {ca['total_s']:.1f} s new {cb['total_s']:.1f} s; warm ref "
+            print(f"  pair {i + 1}: cold ref {ca['total_s']:.1f} s (cpu {ca['cpu_s']:.1f}) new {cb['total_s']:.1f} s "
+                  f"(cpu {cb['cpu_s']:.1f}); warm ref "
                   f"{wa['total_s']:.1f} s (cache hits {wa['cache_hits']}) new {wb['total_s']:.1f} s "
                   f"(cache hits {wb['cache_hits']})", flush=True)
-        for key in ("total_s", "table_i_s", "other_families_s"):
+        for key in ("cpu_s", "total_s", "table_i_s", "other_families_s"):
             res[f"cold_{key}"] = _summary(cold_pairs, key)
         res["warm_total_s"] = _summary(warm_pairs, "total_s")
         res["warm_cache_hits_new"] = [w[1]["cache_hits"] for w in warm_pairs]

@@ -1707,8 +1707,8 @@ def solve_cruise_end_reference(vehicle, section, p_va, q, target_t, max_steps, t
                                soc0=None):
     """Cruise end s_cr [m] for which the running time equals ``target_t``, by bisection.
 
-    Time falls as s_cr grows (coasting later). Returns (status, s_cr, time, fuel, simulations).
-    SEARCH_INFEASIBLE: even without coasting the run is slower than the target;
+    Time falls as s_cr grows (coasting later). Returns a ``CruiseEnd`` (status, s_cr, time, fuel,
+    simulations). SEARCH_INFEASIBLE: even without coasting the run is slower than the target;
     SEARCH_EARLY: even coasting from the end of the acceleration it arrives before the target.
     ``x`` and ``soc0`` are the hybrid's, for the fuel.
     """
@@ -1784,7 +1784,7 @@ def feasible_p_range_reference(vehicle, section, q, target_t, max_steps, p_floor
 
     p_min: the slowest v_d that still makes the time without coasting. p_max: the fastest v_d
     for which coasting right after the acceleration is not already too early.
-    Returns (status, p_min, p_max, simulations).
+    Returns a ``PRange`` (status, p_min, p_max, simulations).
     """
     length = float(section.length_m)
     st, t_ceil = _time_run(vehicle, section, p_ceil, length, q, max_steps)
@@ -1827,7 +1827,7 @@ def balance_soc_reference(vehicle, section, p_va, s_cr, q, soc0, max_steps, soc_
     SOC(end) falls as x grows. A root search that keeps a bracket [lo, hi] around the root: false
     position (where the chord through the bracket ends crosses zero) with the Illinois correction
     (an end kept twice in a row has its value halved, so that the bracket shrinks from both sides).
-    Returns (status, x, time, fuel, soc_end, recuperated, simulations); SEARCH_SOC_LOW / _HIGH:
+    Returns a ``Balance`` (status, x, time, fuel, soc_end, recuperated, simulations); SEARCH_SOC_LOW / _HIGH:
     even x = -1 ends below the start / even x = 1 above it.
     """
     simulations = 0
@@ -1886,8 +1886,8 @@ def balance_soc_reference(vehicle, section, p_va, s_cr, q, soc0, max_steps, soc_
 def fuel_at_reference(vehicle, section, p_va, q, target_t, soc0, balance, max_steps, t_tol, x_tol, max_iter,
                       soc_tol):
     """Fuel with s_cr solved for the target time and, for a hybrid (``balance``), x for the SOC
-    balance; inf where either cannot be met. Returns (fuel, s_cr, x, time, soc_end, recuperated,
-    simulations); without ``balance``, x = 0 and (soc_end, recuperated) = (soc0, 0)."""
+    balance; inf where either cannot be met. Returns an ``Evaluation`` (fuel, s_cr, x, time, soc_end,
+    recuperated, simulations); without ``balance``, x = 0 and (soc_end, recuperated) = (soc0, 0)."""
     st, s_cr, t, fuel, simulations = solve_cruise_end_reference(vehicle, section, p_va, q, target_t, max_steps,
                                                                 t_tol, x_tol, max_iter, 0.0, soc0)
     if st != SEARCH_OK:
@@ -1926,7 +1926,8 @@ def optimise_section_reference(vehicle, section, q, target_t, soc0, balance, max
     """Fuel-optimal p_va by golden-section search; in each evaluation s_cr by bisection for the
     time and, with ``balance``, x for the SOC balance (paper eqs. 7 and 10).
 
-    Returns (status, p_va, s_cr, x, time, fuel, soc_end, recuperated, simulations, iterations).
+    Returns a ``SearchResult`` (status, p_va, s_cr, x, time, fuel, soc_end, recuperated, simulations,
+    iterations).
     """
     length = float(section.length_m)
     st, a, b, simulations = feasible_p_range_reference(vehicle, section, q, target_t, max_steps, p_floor,
@@ -1966,7 +1967,7 @@ def optimise_braking_reference(vehicle, section, target_t, soc0, max_steps, p_fl
     balanced p_va search (Hybrid 1). q runs from the gentlest braking that still meets the time
     (found by bisection; ``p_floor`` is its floor too) to 1; q = 1 is a candidate as well.
 
-    Returns (status, q, p_va, s_cr, x, time, fuel, soc_end, recuperated, simulations).
+    Returns a ``BrakingResult`` (status, q, p_va, s_cr, x, time, fuel, soc_end, recuperated, simulations).
     """
     length = float(section.length_m)
     simulations = 0

@@ -9,7 +9,7 @@ subsection.
 
 import math
 
-from .._jit import jit
+from .._jit import jit, jit_inline
 from ..codes import (
     OK,
     SEARCH_EARLY,
@@ -71,13 +71,13 @@ def solve_cruise_end(veh, sec, length, p_va, q, target_t, lim, x=0.0, soc0=0.5):
     return CruiseEnd(SEARCH_OK, best_x, best_t, best_f, n)
 
 
-@jit
+@jit_inline
 def _no_coast_time(veh, sec, length, p_va, q, max_steps):
     r = run(veh, sec, length, p_va, length, q, 0.0, 0.5, max_steps)
     return r.status, r.time_s
 
 
-@jit
+@jit_inline
 def _coast_at_once_time(veh, sec, length, p_va, q, max_steps):
     r = run(veh, sec, length, p_va, 0.0, q, 0.0, 0.5, max_steps)
     return r.status, r.time_s
@@ -153,7 +153,7 @@ def feasible_p_range(veh, sec, length, q, target_t, lim):
     return PRange(SEARCH_OK, p_min, p_max, n)
 
 
-@jit
+@jit_inline
 def _balance(status, x, r, n):
     return Balance(status, x, r.time_s, r.cost, r.soc_end, r.recuperated_j, n)
 
@@ -281,7 +281,7 @@ def optimise_section(veh, sec, length, q, target_t, soc0, balance, lim):
                         it)
 
 
-@jit
+@jit_inline
 def _section_cost(r):
     return r.cost if r.status == SEARCH_OK else math.inf
 
