@@ -17,7 +17,7 @@ from ..kernels.codes import (
     SEARCH_INFEASIBLE,
     SEARCH_OK,
 )
-from ..kernels.pack import max_steps_for, pack_section, pack_vehicle
+from ..kernels.pack import max_steps_for, pack_limits, pack_section, pack_vehicle
 from ..kernels.search import solve_cruise_end
 from ..kernels.section import NO_COAST
 from .inputs import check_reserve, allocation_name, as_settings, as_track, as_vehicle, check_climbable, check_n_jobs, check_p_va, check_x_q, section_label, validate_journey
@@ -68,9 +68,8 @@ def evaluate_section(vehicle, track, index, p_va, target_time_s=None, x=0.0, q=1
         return section_result(vehicle, section, p_va, NO_COAST, q, None, x=x)
     target = val.number("target_time_s", target_time_s, 0.0, 1e7, lo_open=True)
     veh, psec = pack_vehicle(vehicle), pack_section(section)
-    st, s_cr, t, f, sims = solve_cruise_end(veh, psec, section.length_m, p_va, q, target,
-                                            max_steps_for(section), settings.time_tol_s,
-                                            settings.s_cr_tol_m, settings.max_iter)
+    r = solve_cruise_end(veh, psec, section.length_m, p_va, q, target, pack_limits(settings, max_steps_for(section)))
+    st, s_cr, t, sims = r.status, r.s_cr_m, r.time_s, r.simulations
     if st == SEARCH_INFEASIBLE:
         raise InfeasibleError(
             f"{section_label(section)}: target_time_s = {target:g} s cannot be met at p_va = {p_va:g}; "

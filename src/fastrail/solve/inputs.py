@@ -9,7 +9,7 @@ import numpy as np
 from .. import validation as val
 from ..errors import FastrailError, InfeasibleError
 from ..io.toml import load_track, load_vehicle
-from ..kernels import layout as L
+from ..kernels.params import SimpleParams
 from ..kernels.pack import pack_vehicle
 from ..track import Track
 from ..vehicles.base import VehicleKind
@@ -93,19 +93,21 @@ def section_label(sec):
 def check_climbable(vehicle, section):
     """Refuse a subsection with an uphill the vehicle cannot start on (names the gradient)."""
     veh = pack_vehicle(vehicle)
-    vp = veh[0]
-    if vp[L.KIND] == 0:
-        f_start = vp[L.FCAP]
+    body = veh.body
+    if isinstance(veh, SimpleParams):
+        f_start = veh.drive.force_max_n
     else:
-        f_start = min(vp[L.FADH], vp[L.NUNITS] * veh[5][0] * veh[2][0])
-    f_roll = vp[L.R0]
+        # the converter's turbine torque at rest in first gear
+        f_start = min(body.adhesion_force_max_n,
+                      body.n_units * veh.converter_turbine_torque_nm[0] * veh.gear_wheel_force[0])
+    f_roll = body.res_const_n
     steepest = float(section.grade.max())
     if steepest <= 0.0:
         return
     sin_g = steepest / math.sqrt(1.0 + steepest * steepest)
-    if f_start <= f_roll + vehicle.mass_kg * vp[L.GRAV] * sin_g:
+    if f_start <= f_roll + vehicle.mass_kg * body.gravity_m_s2 * sin_g:
         x = float(section.grade_x_m[int(np.argmax(section.grade))])
-        limit = (f_start - f_roll) / (vehicle.mass_kg * vp[L.GRAV])
+        limit = (f_start - f_roll) / (vehicle.mass_kg * body.gravity_m_s2)
         raise InfeasibleError(
             f"{section_label(section)}: the uphill of {1000 * steepest:.1f} permille from {x:.0f} m is too "
             f"steep for the vehicle to start on; gradients must stay below {1000 * limit:.1f} permille"
