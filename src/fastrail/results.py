@@ -183,9 +183,9 @@ class Trajectory:
             fields.update(ELECTRIC_FIELDS)
         if battery:
             fields.update(BATTERY_FIELDS)
+        block = rec[:, :n].copy()  # one copy; the float fields are rows of it (the kernel's buffer is reused)
         for name, (row, _) in fields.items():
-            x = np.array(rec[row, :n])
-            cols[name] = x.astype(np.int64) if name in _INT_FIELDS else x
+            cols[name] = block[row].astype(np.int64) if name in _INT_FIELDS else block[row]
         return cls(**cols, t_end_s=float(t_end), s_end_m=float(s_end))
 
     @property

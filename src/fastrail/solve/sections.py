@@ -2,6 +2,7 @@
 worker that optimises a chunk of subsections and the parallel map over chunks."""
 
 
+import threading
 from typing import NamedTuple
 
 import numpy as np
@@ -55,14 +56,30 @@ def idle_fuel_rate_kg_s(vehicle):
     p_e = p_shaft / (1.0 - eng.aux_cooling_share)
     return vehicle.n_units * eng.fuel_k_kg_j * (p_e + (eng.friction_nm + eng.friction_nm_s_rad * w) * w)
 
+_RECORDS = threading.local()
+
+
+def _record_buffer(n):
+    """A zeroed record of at least ``n`` steps, reused by this thread: allocating and zeroing the whole
+    step cap on every call cost several times the run itself (a 4 km subsection's cap is 3 MB)."""
+    rec = getattr(_RECORDS, "rec", None)
+    if rec is None or rec.shape[1] < n:
+        rec = np.zeros((L.NREC, n))
+        _RECORDS.rec = rec
+    return rec
+
+
 def record_run(veh, psec, section, p_va, s_cr, q, x, soc0, electric=False, battery=False):
     n = max_steps_for(section)
-    rec = np.zeros((L.NREC, n))
+    rec = _record_buffer(n)
     r = simulate(veh, psec, section.length_m, p_va, s_cr, q, x, soc0, n, rec)
-    if r.status != OK:
-        simulation_failed(section, r.status, f"the run at p_va={p_va:g}, s_cr={min(s_cr, section.length_m):g} m")
-    traj = Trajectory.from_record(rec, r.steps, r.time_s, r.s_end_m, hybrid=isinstance(veh, HybridParams),
-                                  electric=electric, battery=battery)
+    try:
+        if r.status != OK:
+            simulation_failed(section, r.status, f"the run at p_va={p_va:g}, s_cr={min(s_cr, section.length_m):g} m")
+        traj = Trajectory.from_record(rec, r.steps, r.time_s, r.s_end_m, hybrid=isinstance(veh, HybridParams),
+                                      electric=electric, battery=battery)  # copies the rows it takes
+    finally:
+        rec[:, :min(r.steps + 1, n)] = 0.0  # only the columns the run wrote: the buffer is zero again
     return r.time_s, r.cost, r.traction_work_j, r.braking_work_j, traj, r.soc_end, r.recuperated_j
 
 
