@@ -329,6 +329,12 @@ def build_parser():
 def main(argv=None):
     parser = build_parser()
     args = parser.parse_args(argv)
+    if getattr(args, "func", None) is not None and args.command in ("optimise", "compare", "sweep", "paper"):
+        from ..kernels import cache_is_cold
+
+        if cache_is_cold():
+            print("fastrail: compiling kernels, first run only (a minute or two; later runs load them from the "
+                  "cache)", file=sys.stderr, flush=True)
     try:
         return args.func(args)
     except (FastrailError, SimulationError, OSError) as exc:

@@ -5,3 +5,7 @@ The Python API (``fastrail.optimise`` and friends) validates input, packs it wit
 ``fastrail.kernels.pack`` into the records of ``kernels.params`` and calls these; ``fastrail.testing.twin``
 is their slow plain-Python twin.
 """
+
+from ._jit import cache_is_cold
+
+__all__ = ["cache_is_cold"]

@@ -37,6 +37,11 @@ def _cache_dir():
 CACHE_DIR = _cache_dir()
 numba.config.CACHE_DIR = CACHE_DIR
 
+
+def cache_is_cold():
+    """True while no kernel of these sources is compiled on disk yet: the next run compiles."""
+    return not (os.path.isdir(CACHE_DIR) and any(Path(CACHE_DIR).rglob("*.nbi")))
+
 jit = numba.njit(cache=True, fastmath=False, error_model="numpy", boundscheck=BOUNDSCHECK)
 
 # small helpers called once or more per step: inlined at the Numba IR level
