@@ -4,7 +4,8 @@
 
 Every figure is a median over ``--repeat`` runs after a warm-up call, so compile time never enters
 a timed figure; compile and cache-load times are reported on their own, measured in fresh
-processes. Ratios (1 vs 2 workers, kernel vs plain-Python twin) are measured in the same run.
+processes. Ratios (1 vs 2 workers, kernel vs the plain-Python twin of the step loop) are measured
+in the same run.
 """
 
 import argparse
@@ -127,25 +128,22 @@ def table_i_cold(n_jobs, fresh_cache):
 
 
 def python_twin_ratio(vehicle, track, indices):
-    """The same subsection optimisations through the kernel and the plain-Python twin."""
-    from fastrail.testing.twin import optimise_section_reference
+    """The same subsection simulations (time-optimal and coasting) through the kernel's step loop
+    and the plain-Python twin; the twin's totals are checked against the kernel's."""
+    from fastrail.testing.twin import simulate_reference
 
-    s = fastrail.SearchSettings()
-    fast = fastrail.time_optimal(vehicle, track)
     veh = pack_vehicle(vehicle)
     t_kernel = t_python = 0.0
     for i in indices:
         sec = track.sections[i]
-        target = 1.1 * fast.sections[i].time_s
         ps, ms = pack_section(sec), max_steps_for(sec)
-        lim = pack_limits(s, ms)
-        args = (s.p_floor, 1.0, s.p_tol, s.time_tol_s, s.s_cr_tol_m, s.max_iter, s.soc_tol)
-        t_kernel += median_time(lambda: optimise_section(veh, ps, sec.length_m, 1.0, target, 0.5, False, lim), 5)
-        t0 = time.perf_counter()
-        ref = optimise_section_reference(vehicle, sec, 1.0, target, 0.5, False, ms, *args)
-        t_python += time.perf_counter() - t0
-        ker = optimise_section(veh, ps, sec.length_m, 1.0, target, 0.5, False, lim)
-        assert np.isclose(ref.cost, ker.cost, rtol=1e-9), "twin and kernel disagree"
+        for p_va, s_cr in ((1.0, NO_COAST), (0.7, 0.5 * sec.length_m)):
+            n = 200  # runs inside compiled code: the kernel's figure without Python call overhead
+            t_kernel += median_time(lambda: _many_runs(veh, ps, sec.length_m, p_va, s_cr, ms, n, 0.0, 0.5), 5) / n
+            t_python += median_time(lambda: simulate_reference(vehicle, sec, p_va, s_cr, max_steps=ms), 3)
+            ref, _ = simulate_reference(vehicle, sec, p_va, s_cr, max_steps=ms)
+            ker = simulate(veh, ps, sec.length_m, p_va, s_cr, 1.0, 0.0, 0.5, ms, np.zeros((NREC, 0)))
+            assert np.isclose(ref.cost, ker.cost, rtol=1e-9), "twin and kernel disagree"
     return t_python / t_kernel, t_kernel, t_python
 
 
@@ -206,7 +204,7 @@ def main(argv=None):
             c = res[key]
             print(f"  Table I cold, {key[5:]:<22} process {c['process_wall_s']:6.2f} s = import "
                   f"{c['import_s']:.2f} s + run {c['table_i_s']:.2f} s (compile/load included)")
-    print(f"  plain-Python twin / kernel, same optimisation .. {ratio:8.0f} x  (target >= 100)")
+    print(f"  plain-Python twin / kernel, same simulations ... {ratio:8.0f} x  (target >= 100)")
     if args.json:
         os.makedirs(os.path.dirname(os.path.abspath(args.json)), exist_ok=True)
         with open(args.json, "w") as fh:

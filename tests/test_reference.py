@@ -1,7 +1,8 @@
 """Kernel and plain-Python twin (``fastrail.testing.twin``) agree to 1e-9 on every output and record row.
 
-The twin is the executable specification of ``fastrail.kernels``: a change to the model made in one
-of them and not the other fails here. Each targeted case also checks that it exercises what its name
+The twin is the executable specification of the step loop (``fastrail.kernels.section``): a change
+to the model made in one of them and not the other fails here. The searches (``kernels.search``)
+have no twin; ``tests/test_search_oracles.py`` checks them against scipy and brute-force oracles. Each targeted case also checks that it exercises what its name
 says (converter, lock-up, adhesion cap, SOC floor, M/G torque limit, ...), so that a change of the
 model cannot empty it silently.
 
@@ -27,24 +28,12 @@ from fastrail.kernels.codes import (
     COAST,
     CRUISE,
     OK,
-    SEARCH_EARLY,
-    SEARCH_INFEASIBLE,
-    SEARCH_OK,
-    SEARCH_SOC_HIGH,
     STALL,
     STEP_CAP,
 )
 from fastrail.kernels import layout as L
 from fastrail.kernels import section as kernel_section
-from fastrail.kernels.search import (
-    balance_soc,
-    feasible_p_range,
-    fuel_at,
-    optimise_braking,
-    optimise_section,
-    solve_cruise_end,
-)
-from fastrail.kernels.params import RunTotals, SearchLimits
+from fastrail.kernels.params import RunTotals
 from fastrail.kernels.pack import max_steps_for, pack_section, pack_vehicle
 from fastrail.results import HYBRID_FIELDS, TRAJECTORY_FIELDS
 from fastrail.track import KMH
@@ -81,11 +70,6 @@ SOC_MIN, SOC_MAX = HYBRID.battery.soc_min, HYBRID.battery.soc_max
 C2 = HYBRID.motor_generator.clutch_mg_efficiency
 # K2 cannot show with a lossless clutch C1 (the kernel's second factor is then 1): charging cases
 LOSSLESS_C1 = with_mg(HYBRID, clutch_engine_efficiency=1.0)
-# None of K1-K3 changes a total of this variant: an M/G without idle losses and no electrical
-# auxiliaries makes the kernel's rounding-made recuperation while coasting (K1) worth ~1e-12 W, and
-# the SOC floor never asks for generation (K3). The kernel's record still shows mode 6 there, so it
-# serves the searches, which compare totals only.
-NEUTRAL_HYBRID = with_mg(LOSSLESS_C1, loss_iron_w_s=0.0, loss_constant_w=0.0).replace(aux_electric_share=0.0)
 
 
 def one_section(length_m, limits_kmh=((None, None, 100.0),), gradients=()):
@@ -559,151 +543,6 @@ def test_random_lines_hybrid(seed):
 
 
 # ---------------------------------------------------------------------------------------------
-# the searches
-
-T_TOL, X_TOL, P_TOL, MAX_ITER, P_FLOOR, SOC_TOL = 0.05, 1e-3, 1e-2, 60, 0.05, 1e-5
-
-
-def kernel_args(vehicle, section):
-    return pack_vehicle(vehicle), pack_section(section), section.length_m
-
-
-def run_time(vehicle, section, p_va, s_cr):
-    return ref.simulate_reference(vehicle, section, p_va, s_cr, soc0=default_soc(vehicle, None))[0].time_s
-
-
-def fastest_time(vehicle, section):
-    return run_time(vehicle, section, 1.0, NO_COAST)
-
-
-def limits(max_steps, p_tol=P_TOL, t_tol=T_TOL, s_cr_tol_m=X_TOL, max_iter=MAX_ITER, soc_tol=SOC_TOL, q_tol=0.1,
-           x_tol=1e-9):
-    """The kernels' settings record for the twin's explicit tolerances (p_va in [P_FLOOR, 1])."""
-    return SearchLimits(max_steps=max_steps, p_floor=P_FLOOR, p_ceil=1.0, p_tol=p_tol, q_tol=q_tol, t_tol=t_tol,
-                        s_cr_tol_m=s_cr_tol_m, x_tol=x_tol, soc_tol=soc_tol, max_iter=max_iter)
-
-
-def assert_same_search_result(twin, kernel, counts):
-    """The same record; equal statuses and counts (the fields ``counts``), floats to 1e-9."""
-    assert type(twin) is type(kernel)
-    for name in kernel._fields:
-        t, k = getattr(twin, name), getattr(kernel, name)
-        if name in counts:
-            assert t == k, name
-        else:
-            np.testing.assert_allclose(t, k, rtol=RTOL, atol=ATOL, err_msg=name)
-
-
-@pytest.mark.parametrize("vehicle, index, p_va, where, status", [
-    (VT642, 0, 1.0, 0.5, SEARCH_OK), (VT642, 0, 0.6, 0.3, SEARCH_OK), (VT642, 8, 0.8, 0.7, SEARCH_OK),
-    (VT642, 6, 1.0, -0.5, SEARCH_INFEASIBLE), (VT642, 6, 1.0, 1.5, SEARCH_EARLY),
-    (SIMPLE_REGEN, 0, 0.9, 0.5, SEARCH_OK), (NEUTRAL_HYBRID, 1, 0.8, 0.4, SEARCH_OK),
-], ids=["vt642-s0", "vt642-s0-p0.6", "vt642-s8", "infeasible", "early", "simple", "hybrid"])
-def test_solve_cruise_end(vehicle, index, p_va, where, status):
-    """``where`` places the target between the no-coast (0) and the coast-at-once (1) time."""
-    section = MAINTALBAHN.sections[index]
-    t_fast = run_time(vehicle, section, p_va, section.length_m)
-    t_slow = run_time(vehicle, section, p_va, 0.0)
-    target = t_fast + where * (t_slow - t_fast) + (1.0 if status == SEARCH_EARLY else 0.0)
-    n = max_steps_for(section)
-    x, soc0 = (0.6, 0.7) if is_hybrid(vehicle) else (0.0, 0.5)
-    kernel = solve_cruise_end(*kernel_args(vehicle, section), p_va, 1.0, target, limits(n), x, soc0)
-    twin = ref.solve_cruise_end_reference(vehicle, section, p_va, 1.0, target, n, T_TOL, X_TOL, MAX_ITER, x, soc0)
-    assert twin.status == status
-    assert_same_search_result(twin, kernel, counts=("status", "simulations"))
-    if status == SEARCH_OK:
-        assert twin.simulations > 3  # the bisection ran
-
-
-def test_feasible_p_range_and_fuel_at():
-    section = MAINTALBAHN.sections[6]
-    target = 1.1 * fastest_time(VT642, section)
-    n = max_steps_for(section)
-    kernel = feasible_p_range(*kernel_args(VT642, section), 1.0, target, limits(n))
-    twin = ref.feasible_p_range_reference(VT642, section, 1.0, target, n, P_FLOOR, 1.0, P_TOL, MAX_ITER)
-    assert twin.status == SEARCH_OK and twin.p_min < twin.p_max
-    assert_same_search_result(twin, kernel, counts=("status", "simulations"))
-    for p_va in (twin.p_min, 0.5 * (twin.p_min + twin.p_max), 0.02):
-        kernel = fuel_at(*kernel_args(VT642, section), p_va, 1.0, target, 0.5, False, limits(n))
-        twin = ref.fuel_at_reference(VT642, section, p_va, 1.0, target, 0.5, False, n, T_TOL, X_TOL, MAX_ITER,
-                                     SOC_TOL)
-        assert_same_search_result(twin, kernel, counts=("simulations",))
-    assert math.isinf(twin.cost)  # p_va = 0.02 cannot make the time
-
-
-@pytest.mark.parametrize("vehicle, index, factor", [
-    (VT642, 0, 1.1), (VT642, 6, 1.1), (SIMPLE_REGEN, 0, 1.1), (VT642, 1, 0.9),
-], ids=["vt642-s0", "vt642-s6", "simple", "infeasible"])
-def test_optimise_section(vehicle, index, factor):
-    section = MAINTALBAHN.sections[index]
-    target = factor * fastest_time(vehicle, section)
-    n = max_steps_for(section)
-    args = (1.0, target, 0.5, False, n, P_FLOOR, 1.0, P_TOL, T_TOL, X_TOL, MAX_ITER, SOC_TOL)
-    kernel = optimise_section(*kernel_args(vehicle, section), *args[:4], limits(n))
-    twin = ref.optimise_section_reference(vehicle, section, *args)
-    assert twin.status == (SEARCH_OK if factor > 1.0 else SEARCH_INFEASIBLE)
-    assert_same_search_result(twin, kernel, counts=("status", "simulations", "iterations"))
-    if twin.status == SEARCH_OK:
-        assert twin.iterations > 0  # the golden section ran
-
-
-# the hybrid's searches: balance_soc on its own, then inside optimise_section and optimise_braking
-
-@pytest.mark.parametrize("vehicle, index, p_va, s_cr_share, soc0, status", [
-    (LOSSLESS_C1, 0, 1.0, None, SOC_START, SEARCH_OK), (LOSSLESS_C1, 12, 0.7, None, 0.5, SEARCH_OK),
-    (LOSSLESS_C1, 6, 0.8, None, SOC_MIN, SEARCH_SOC_HIGH), (NEUTRAL_HYBRID, 2, 0.8, 0.5, SOC_START, SEARCH_OK),
-], ids=["s0", "s12", "soc-high", "coasting"])
-def test_balance_soc(vehicle, index, p_va, s_cr_share, soc0, status):
-    section = MAINTALBAHN.sections[index]
-    s_cr = NO_COAST if s_cr_share is None else s_cr_share * section.length_m
-    args = (p_va, s_cr, 1.0, soc0, max_steps_for(section), SOC_TOL, 1e-9, MAX_ITER)
-    kernel = balance_soc(*kernel_args(vehicle, section), *args[:4], limits(max_steps_for(section)))
-    twin = ref.balance_soc_reference(vehicle, section, *args)
-    assert twin.status == status
-    assert_same_search_result(twin, kernel, counts=("status", "simulations"))
-    if status == SEARCH_OK:
-        assert abs(twin.soc_end - soc0) <= SOC_TOL and -1.0 < twin.x < 1.0 and twin.simulations > 3  # false position ran
-
-
-# loose tolerances keep the plain-Python nested searches within seconds
-HYBRID_SEARCH = dict(p_tol=0.005, t_tol=0.5, x_tol=0.5, max_iter=40, soc_tol=1e-4)
-SHORT = one_section(700.0)
-
-
-def hybrid_limits(section):
-    s = HYBRID_SEARCH
-    return limits(max_steps_for(section), p_tol=s["p_tol"], t_tol=s["t_tol"], s_cr_tol_m=s["x_tol"],
-                  max_iter=s["max_iter"], soc_tol=s["soc_tol"])
-
-
-@pytest.mark.parametrize("factor", [1.2, 0.95], ids=["ok", "infeasible"])
-def test_optimise_section_balanced(factor):
-    s = HYBRID_SEARCH
-    target = factor * fastest_time(NEUTRAL_HYBRID, SHORT)
-    args = (1.0, target, 0.55, True, max_steps_for(SHORT), P_FLOOR, 1.0, s["p_tol"], s["t_tol"], s["x_tol"],
-            s["max_iter"], s["soc_tol"])
-    kernel = optimise_section(*kernel_args(NEUTRAL_HYBRID, SHORT), *args[:4], hybrid_limits(SHORT))
-    twin = ref.optimise_section_reference(NEUTRAL_HYBRID, SHORT, *args)
-    assert twin.status == (SEARCH_OK if factor > 1.0 else SEARCH_INFEASIBLE)
-    assert_same_search_result(twin, kernel, counts=("status", "simulations", "iterations"))
-    if twin.status == SEARCH_OK:
-        assert abs(twin.soc_end - 0.55) <= s["soc_tol"] and twin.x != 0.0  # balanced by a boosting factor
-        assert twin.iterations > 0  # the golden section ran
-
-
-def test_optimise_braking():
-    s = HYBRID_SEARCH
-    target = 1.2 * fastest_time(NEUTRAL_HYBRID, SHORT)
-    args = (target, 0.55, max_steps_for(SHORT), P_FLOOR, s["p_tol"], 0.1, s["t_tol"], s["x_tol"], s["max_iter"],
-            s["soc_tol"])
-    kernel = optimise_braking(*kernel_args(NEUTRAL_HYBRID, SHORT), target, 0.55, hybrid_limits(SHORT))
-    twin = ref.optimise_braking_reference(NEUTRAL_HYBRID, SHORT, *args)
-    assert twin.status == SEARCH_OK
-    assert_same_search_result(twin, kernel, counts=("status", "simulations"))
-    assert twin.q < 1.0 and twin.simulations > 100  # a softer braking won; the nested searches ran
-
-
-# ---------------------------------------------------------------------------------------------
 # regressions: kernel bugs K1-K4 found by the twin's author (fixed in the kernel)
 
 
@@ -775,19 +614,6 @@ def test_twin_pure_mg_drive_idles_the_engine():
 
 def test_pure_mg_drive_agrees():
     assert_twin_matches(C2_097, MAINTALBAHN.sections[0], 1.0, NO_COAST, x=1.0)
-
-
-def test_balanced_search_agrees_on_the_builtin_hybrid():
-    """K1 (and K2, in the x = -1 run of every balance) reach the optimum: the kernel's Hybrid-1 fuel
-    of a short section is ~0.5 % above the twin's."""
-    s = HYBRID_SEARCH
-    target = 1.2 * fastest_time(HYBRID.replace(mg_enabled=False), SHORT)
-    args = (1.0, target, SOC_START, True, max_steps_for(SHORT), P_FLOOR, 1.0, s["p_tol"], s["t_tol"], s["x_tol"],
-            s["max_iter"], s["soc_tol"])
-    kernel = optimise_section(*kernel_args(HYBRID, SHORT), *args[:4], hybrid_limits(SHORT))
-    twin = ref.optimise_section_reference(HYBRID, SHORT, *args)
-    assert twin.status == SEARCH_OK
-    assert_same_search_result(twin, kernel, counts=("status", "simulations", "iterations"))
 
 
 # ---------------------------------------------------------------------------------------------

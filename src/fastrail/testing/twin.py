@@ -1,10 +1,9 @@
-"""Plain-Python twin of the compiled kernels: the executable specification of the model.
+"""Plain-Python twin of the compiled step loop: the executable specification of the model.
 
-``fastrail.kernels`` runs the 1 s step loop (``kernels.section.simulate``) and the searches
-(``kernels.search``) as Numba code written for speed: flat arrays, hoisted scalars, branch-free
-table lookups. This module states the same discrete model slowly and readably. It takes the
-vehicle and section dataclasses, gives every quantity a physical name, and builds a step from
-small functions. ``tests/test_reference.py`` holds kernel and twin equal (1e-9 relative on every
+``fastrail.kernels`` runs the 1 s step loop (``kernels.section.simulate``) as Numba code written
+for speed: flat arrays, hoisted scalars, branch-free table lookups. This module states the same
+discrete model slowly and readably. It takes the vehicle and section dataclasses, gives every
+quantity a physical name, and builds a step from small functions. ``tests/test_reference.py`` holds kernel and twin equal (1e-9 relative on every
 output and every record row) on hand-made, targeted and random cases. A change made to one of
 them and not the other fails those tests; make the same change here.
 
@@ -31,11 +30,9 @@ Use::
     record["v_m_s"]   # float64 array, one value per step
 
 ``totals`` is the :class:`~fastrail.kernels.params.RunTotals` that ``kernels.section.simulate``
-returns; the searches return the kernels' records too (``CruiseEnd``, ``PRange``, ``Balance``,
-``Evaluation``, ``SearchResult``, ``BrakingResult``). ``record`` is a dict mapping
-every name of ``fastrail.results.TRAJECTORY_FIELDS`` -- and for an active hybrid also of
-``HYBRID_FIELDS`` -- to a float64 array of length ``steps``. It holds the same numbers as the
-kernel's ``rec[row, :steps]``. As in the kernel, ``gear``, ``regime`` and ``mode`` are whole numbers
+returns. ``record`` is a dict mapping every name of ``fastrail.results.TRAJECTORY_FIELDS`` -- and
+for an active hybrid also of ``HYBRID_FIELDS`` -- to a float64 array of length ``steps``. It holds
+the same numbers as the kernel's ``rec[row, :steps]``. As in the kernel, ``gear``, ``regime`` and ``mode`` are whole numbers
 stored as floats. :func:`record_rows` stacks it into the kernel's (NREC, steps) layout. A stalled
 or overrunning step is neither counted nor recorded.
 
@@ -57,13 +54,14 @@ phase: the M/G takes the share x of the shaft power in traction (eq. 9), recuper
 train brakes, and stands by while it coasts; the battery feeds the electrical auxiliaries. The
 trajectory does not depend on x or the SOC.
 
-Where the twin deliberately differs from the kernel (kernel bugs, reported; each has an xfail test
-in ``tests/test_reference.py`` that shows the disagreement):
+Rules the twin states explicitly. The first four were kernel bugs (K1-K4, found by the twin's
+author and fixed in the kernel since); the regression sections of ``tests/test_reference.py`` hold
+kernel and twin equal on each:
 
 * a train coasting freely asks no force of the wheels, so it never recuperates (mode 5, both
-  clutches open; the kernel's wheel force there is rounding noise, and half the time negative);
-* the engine-capacity cap on charging is the available shaft power after clutch C1; the kernel
-  applies C1's efficiency a second time;
+  clutches open), whatever rounding leaves of the wheel force;
+* the engine-capacity cap on charging is the available shaft power after clutch C1 (C1's
+  efficiency counted once);
 * recuperation never takes more from the drive shaft than the brake gives it: where the SOC floor
   makes the M/G generate more (weak braking), the engine supplies the rest through C1;
 * at x = 1 an unlimited M/G carries the whole shaft power exactly (pure M/G, the engine idles);
@@ -83,20 +81,13 @@ from ..kernels.codes import (
     CRUISE,
     OK,
     OVERRUN,
-    SEARCH_EARLY,
-    SEARCH_INFEASIBLE,
-    SEARCH_OK,
-    SEARCH_SIM_FAILED,
-    SEARCH_SOC_HIGH,
-    SEARCH_SOC_JUMP,
-    SEARCH_SOC_LOW,
     STALL,
     STEP_CAP,
 )
 from ..errors import FastrailError
 from ..vehicles.hybrid import HybridVehicle
 from ..kernels import layout as L  # record row constants only
-from ..kernels.params import Balance, BrakingResult, CruiseEnd, Evaluation, PRange, RunTotals, SearchResult
+from ..kernels.params import RunTotals
 from ..kernels.pack import max_steps_for, pack_vehicle
 from ..results import BATTERY_FIELDS, ELECTRIC_FIELDS, HYBRID_FIELDS, TRAJECTORY_FIELDS
 from ..vehicles.components import GRAVITY_M_S2, RPM
@@ -125,8 +116,6 @@ MODE_BOOST = 3  # engine and M/G drive together
 MODE_CHARGE = 4  # load level increasing: the engine drives the wheels and charges the battery
 MODE_COAST = 5  # the drive shaft decoupled from both machines (coasting, standing, friction braking)
 MODE_RECUPERATE = 6  # the M/G brakes through the gearbox and charges the battery
-
-INV_PHI = (math.sqrt(5.0) - 1.0) / 2.0  # golden-section ratio
 
 
 # ---------------------------------------------------------------------------------------------
@@ -1687,327 +1676,3 @@ def record_rows(record):
         if name in record:
             rows[row] = record[name]
     return rows
-
-
-def _run(vehicle, section, p_va, s_cr, q, max_steps, x=0.0, soc0=None):
-    """The totals of a run without a record: what the searches need."""
-    totals, _ = Run(vehicle, section, p_va, s_cr, q, x, soc0).run(max_steps, keep_record=False)
-    return totals
-
-
-# ---------------------------------------------------------------------------------------------
-# searches (twins of kernels.search)
-
-# the time runs of the p_va and q searches: time depends on neither x nor the SOC (the kernel's
-# placeholders)
-_TIME_ONLY = dict(x=0.0, soc0=0.5)
-
-
-def solve_cruise_end_reference(vehicle, section, p_va, q, target_t, max_steps, t_tol, x_tol, max_iter, x=0.0,
-                               soc0=None):
-    """Cruise end s_cr [m] for which the running time equals ``target_t``, by bisection.
-
-    Time falls as s_cr grows (coasting later). Returns a ``CruiseEnd`` (status, s_cr, time, fuel,
-    simulations). SEARCH_INFEASIBLE: even without coasting the run is slower than the target;
-    SEARCH_EARLY: even coasting from the end of the acceleration it arrives before the target.
-    ``x`` and ``soc0`` are the hybrid's, for the fuel.
-    """
-    length = float(section.length_m)
-
-    def time_and_fuel(s_cr):
-        return _run(vehicle, section, p_va, s_cr, q, max_steps, x, soc0)[:3]
-
-    st, t_fast, f_fast = time_and_fuel(length)
-    if st != OK:
-        return CruiseEnd(SEARCH_SIM_FAILED, length, t_fast, f_fast, 1)
-    if t_fast > target_t + t_tol:
-        return CruiseEnd(SEARCH_INFEASIBLE, length, t_fast, f_fast, 1)
-    if t_fast >= target_t - t_tol:
-        return CruiseEnd(SEARCH_OK, length, t_fast, f_fast, 1)
-    st, t_slow, f_slow = time_and_fuel(0.0)
-    if st != OK:
-        return CruiseEnd(SEARCH_SIM_FAILED, 0.0, t_slow, f_slow, 2)
-    if t_slow < target_t - t_tol:
-        return CruiseEnd(SEARCH_EARLY, 0.0, t_slow, f_slow, 2)
-    slow, fast = 0.0, length  # s_cr with time >= target, with time <= target
-    best_x, best_t, best_f = 0.0, t_slow, f_slow
-    simulations = 2
-    for _ in range(max_iter):
-        mid = 0.5 * (slow + fast)
-        st, t_mid, f_mid = time_and_fuel(mid)
-        simulations += 1
-        if st != OK:
-            return CruiseEnd(SEARCH_SIM_FAILED, mid, t_mid, f_mid, simulations)
-        if abs(t_mid - target_t) < abs(best_t - target_t):
-            best_x, best_t, best_f = mid, t_mid, f_mid
-        if abs(t_mid - target_t) <= t_tol:
-            break
-        if t_mid > target_t:
-            slow = mid
-        else:
-            fast = mid
-        if fast - slow <= x_tol:
-            break
-    return CruiseEnd(SEARCH_OK, best_x, best_t, best_f, simulations)
-
-
-def _time_run(vehicle, section, p_va, s_cr, q, max_steps):
-    """(status, time) of a run that only needs the time."""
-    return _run(vehicle, section, p_va, s_cr, q, max_steps, **_TIME_ONLY)[:2]
-
-
-def _bisect_p(vehicle, section, q, target_t, max_steps, slow_p, fast_p, coast_at_once, p_tol, max_iter):
-    """p_va in [slow_p, fast_p] where the no-coast (or coast-at-once) time crosses ``target_t``.
-
-    Time falls as p_va grows. Returns (status, p, simulations): the no-coast crossing from the
-    fast side (time <= target), the coast-at-once crossing from the slow side (time > target).
-    """
-    s_cr = 0.0 if coast_at_once else float(section.length_m)
-    simulations = 0
-    for _ in range(max_iter):
-        if fast_p - slow_p <= p_tol:
-            break
-        mid = 0.5 * (slow_p + fast_p)
-        st, t = _time_run(vehicle, section, mid, s_cr, q, max_steps)
-        simulations += 1
-        if st != OK:
-            return SEARCH_SIM_FAILED, mid, simulations
-        if t > target_t:
-            slow_p = mid
-        else:
-            fast_p = mid
-    return SEARCH_OK, (slow_p if coast_at_once else fast_p), simulations
-
-
-def feasible_p_range_reference(vehicle, section, q, target_t, max_steps, p_floor, p_ceil, p_tol, max_iter):
-    """[p_min, p_max]: the desired-speed fractions for which some s_cr meets ``target_t``.
-
-    p_min: the slowest v_d that still makes the time without coasting. p_max: the fastest v_d
-    for which coasting right after the acceleration is not already too early.
-    Returns a ``PRange`` (status, p_min, p_max, simulations).
-    """
-    length = float(section.length_m)
-    st, t_ceil = _time_run(vehicle, section, p_ceil, length, q, max_steps)
-    if st != OK:
-        return PRange(SEARCH_SIM_FAILED, p_ceil, p_ceil, 1)
-    if t_ceil > target_t:
-        return PRange(SEARCH_INFEASIBLE, p_ceil, p_ceil, 1)
-    simulations = 1
-    st, t_floor = _time_run(vehicle, section, p_floor, length, q, max_steps)
-    simulations += 1
-    if st != OK:
-        return PRange(SEARCH_SIM_FAILED, p_floor, p_floor, simulations)
-    if t_floor <= target_t:
-        p_min = p_floor
-    else:
-        st, p_min, k = _bisect_p(vehicle, section, q, target_t, max_steps, p_floor, p_ceil, False,
-                                 p_tol, max_iter)
-        simulations += k
-        if st != OK:
-            return PRange(st, p_min, p_min, simulations)
-    st, t_coast = _time_run(vehicle, section, p_ceil, 0.0, q, max_steps)
-    simulations += 1
-    if st != OK:
-        return PRange(SEARCH_SIM_FAILED, p_min, p_ceil, simulations)
-    if t_coast >= target_t:
-        p_max = p_ceil
-    else:
-        st, p_max, k = _bisect_p(vehicle, section, q, target_t, max_steps, p_min, p_ceil, True,
-                                 p_tol, max_iter)
-        simulations += k
-        if st != OK:
-            return PRange(st, p_min, p_max, simulations)
-        p_max = max(p_max, p_min)
-    return PRange(SEARCH_OK, p_min, p_max, simulations)
-
-
-def balance_soc_reference(vehicle, section, p_va, s_cr, q, soc0, max_steps, soc_tol, x_tol, max_iter):
-    """Boosting factor x in [-1, 1] with SOC(end) = SOC(start) (the paper's balance per subsection).
-
-    SOC(end) falls as x grows. A root search that keeps a bracket [lo, hi] around the root: false
-    position (where the chord through the bracket ends crosses zero) with the Illinois correction
-    (an end kept twice in a row has its value halved, so that the bracket shrinks from both sides).
-    Returns a ``Balance`` (status, x, time, fuel, soc_end, recuperated, simulations); SEARCH_SOC_LOW / _HIGH:
-    even x = -1 ends below the start / even x = 1 above it.
-    """
-    simulations = 0
-
-    def excess_at(x):
-        """(totals, SOC(end) - SOC(start)) of a run with boosting factor x."""
-        nonlocal simulations
-        simulations += 1
-        totals = _run(vehicle, section, p_va, s_cr, q, max_steps, x, soc0)
-        return totals, totals.soc_end - soc0
-
-    def result(status, x, totals):
-        return Balance(status, x, totals.time_s, totals.cost, totals.soc_end, totals.recuperated_j, simulations)
-
-    totals, lo_excess = excess_at(-1.0)  # the most charging: the SOC ends highest
-    if totals.status != OK:
-        return result(SEARCH_SIM_FAILED, -1.0, totals)
-    if lo_excess < -soc_tol:
-        return result(SEARCH_SOC_LOW, -1.0, totals)
-    if lo_excess <= soc_tol:
-        return result(SEARCH_OK, -1.0, totals)
-    totals, hi_excess = excess_at(1.0)  # pure M/G: the SOC ends lowest
-    if totals.status != OK:
-        return result(SEARCH_SIM_FAILED, 1.0, totals)
-    if hi_excess > soc_tol:
-        return result(SEARCH_SOC_HIGH, 1.0, totals)
-    if hi_excess >= -soc_tol:
-        return result(SEARCH_OK, 1.0, totals)
-    lo, hi = -1.0, 1.0  # excess > 0 at lo (x too small), < 0 at hi
-    kept = None  # the bracket end kept in the last iteration
-    x = 0.0
-    for _ in range(max_iter):
-        x = (lo * hi_excess - hi * lo_excess) / (hi_excess - lo_excess)
-        if not lo < x < hi:
-            x = 0.5 * (lo + hi)
-        totals, excess = excess_at(x)
-        if totals.status != OK:
-            return result(SEARCH_SIM_FAILED, x, totals)
-        if abs(excess) <= soc_tol or hi - lo <= x_tol:
-            break
-        if excess > 0.0:
-            lo, lo_excess = x, excess
-            if kept == "hi":
-                hi_excess *= 0.5
-            kept = "hi"
-        else:
-            hi, hi_excess = x, excess
-            if kept == "lo":
-                lo_excess *= 0.5
-            kept = "lo"
-    if abs(excess) > soc_tol:
-        return result(SEARCH_SOC_JUMP, x, totals)  # the bracket closed on a jump: not balanced
-    return result(SEARCH_OK, x, totals)
-
-
-def fuel_at_reference(vehicle, section, p_va, q, target_t, soc0, balance, max_steps, t_tol, x_tol, max_iter,
-                      soc_tol):
-    """Fuel with s_cr solved for the target time and, for a hybrid (``balance``), x for the SOC
-    balance; inf where either cannot be met. Returns an ``Evaluation`` (fuel, s_cr, x, time, soc_end,
-    recuperated, simulations); without ``balance``, x = 0 and (soc_end, recuperated) = (soc0, 0)."""
-    st, s_cr, t, fuel, simulations = solve_cruise_end_reference(vehicle, section, p_va, q, target_t, max_steps,
-                                                                t_tol, x_tol, max_iter, 0.0, soc0)
-    if st != SEARCH_OK:
-        return Evaluation(math.inf, s_cr, 0.0, t, soc0, 0.0, simulations)
-    if not balance:
-        return Evaluation(fuel, s_cr, 0.0, t, soc0, 0.0, simulations)
-    st, x, t, fuel, soc_end, recuperated, k = balance_soc_reference(vehicle, section, p_va, s_cr, q, soc0,
-                                                                    max_steps, soc_tol, 1e-9, max_iter)
-    return Evaluation(fuel if st == SEARCH_OK else math.inf, s_cr, x, t, soc_end, recuperated, simulations + k)
-
-
-def _golden_section(cost_at, a, b, tol, max_iter):
-    """Golden-section search for the minimum of ``cost_at(p)[0]`` on [a, b], until the bracket is
-    at most ``tol`` wide. Returns (a, b, (c, at c), (d, at d), iterations): the final bracket, its
-    interior points c < d with their ``cost_at`` values, and the iterations run."""
-    c = b - INV_PHI * (b - a)
-    d = a + INV_PHI * (b - a)
-    at_c = cost_at(c)
-    at_d = cost_at(d)
-    iterations = 0
-    while b - a > tol and iterations < max_iter:
-        iterations += 1
-        if at_c[0] <= at_d[0]:  # the minimum lies in [a, d]
-            b, d, at_d = d, c, at_c
-            c = b - INV_PHI * (b - a)
-            at_c = cost_at(c)
-        else:  # ... in [c, b]
-            a, c, at_c = c, d, at_d
-            d = a + INV_PHI * (b - a)
-            at_d = cost_at(d)
-    return a, b, (c, at_c), (d, at_d), iterations
-
-
-def optimise_section_reference(vehicle, section, q, target_t, soc0, balance, max_steps, p_floor, p_ceil, p_tol,
-                               t_tol, x_tol, max_iter, soc_tol):
-    """Fuel-optimal p_va by golden-section search; in each evaluation s_cr by bisection for the
-    time and, with ``balance``, x for the SOC balance (paper eqs. 7 and 10).
-
-    Returns a ``SearchResult`` (status, p_va, s_cr, x, time, fuel, soc_end, recuperated, simulations,
-    iterations).
-    """
-    length = float(section.length_m)
-    st, a, b, simulations = feasible_p_range_reference(vehicle, section, q, target_t, max_steps, p_floor,
-                                                       p_ceil, p_tol, max_iter)
-    if st != SEARCH_OK:
-        return SearchResult(st, a, length, 0.0, math.nan, math.nan, soc0, 0.0, simulations, 0)
-
-    def fuel_at(p):
-        """(fuel, s_cr, x, time, soc_end, recuperated) at p_va = p."""
-        nonlocal simulations
-        *at_p, k = fuel_at_reference(vehicle, section, p, q, target_t, soc0, balance, max_steps, t_tol, x_tol,
-                                     max_iter, soc_tol)
-        simulations += k
-        return tuple(at_p)
-
-    a, b, (c, at_c), (d, at_d), iterations = _golden_section(fuel_at, a, b, p_tol, max_iter)
-    # the bracket ends are evaluated too: the optimum may sit on a bound (e.g. p_max)
-    best_p, best = c, at_c
-    if at_d[0] < best[0]:
-        best_p, best = d, at_d
-    for p in (a, b):
-        at_p = fuel_at(p)
-        if at_p[0] < best[0]:
-            best_p, best = p, at_p
-    fuel, s_cr, x, t, soc_end, recuperated = best
-    status = SEARCH_OK
-    if not math.isfinite(fuel):  # every candidate failed: on the time, or on the SOC balance
-        status = SEARCH_INFEASIBLE
-        if balance and abs(t - target_t) <= t_tol:
-            status = SEARCH_SOC_LOW if soc_end < soc0 else SEARCH_SOC_HIGH
-    return SearchResult(status, best_p, s_cr, x, t, fuel, soc_end, recuperated, simulations, iterations)
-
-
-def optimise_braking_reference(vehicle, section, target_t, soc0, max_steps, p_floor, p_tol, q_tol, t_tol, x_tol,
-                               max_iter, soc_tol):
-    """Hybrid 2 (paper eq. 11): golden-section search on the braking-force factor q around the
-    balanced p_va search (Hybrid 1). q runs from the gentlest braking that still meets the time
-    (found by bisection; ``p_floor`` is its floor too) to 1; q = 1 is a candidate as well.
-
-    Returns a ``BrakingResult`` (status, q, p_va, s_cr, x, time, fuel, soc_end, recuperated, simulations).
-    """
-    length = float(section.length_m)
-    simulations = 0
-
-    def fast_enough(q):
-        """The fastest run with braking factor q (p_va = 1, no coasting) makes the time."""
-        nonlocal simulations
-        simulations += 1
-        st, t = _time_run(vehicle, section, 1.0, length, q, max_steps)
-        return st == OK and t <= target_t, st, t
-
-    ok, st, t_full = fast_enough(1.0)
-    if st != OK or t_full > target_t:
-        return BrakingResult(SEARCH_INFEASIBLE, 1.0, 1.0, length, 0.0, t_full, math.inf, soc0, 0.0, simulations)
-    too_soft, fast = p_floor, 1.0  # braking factors that miss / make the time
-    if fast_enough(too_soft)[0]:
-        fast = too_soft
-    for _ in range(max_iter):
-        if fast - too_soft <= q_tol:
-            break
-        mid = 0.5 * (too_soft + fast)
-        if fast_enough(mid)[0]:
-            fast = mid
-        else:
-            too_soft = mid
-
-    def balanced_optimum(q):
-        """(fuel, the Hybrid-1 result at q); fuel inf where it failed."""
-        nonlocal simulations
-        r = optimise_section_reference(vehicle, section, q, target_t, soc0, True, max_steps, p_floor, 1.0, p_tol,
-                                       t_tol, x_tol, max_iter, soc_tol)
-        simulations += r.simulations
-        return (r.cost if r.status == SEARCH_OK else math.inf), r
-
-    _a, _b, (c, at_c), (d, at_d), _iterations = _golden_section(balanced_optimum, fast, 1.0, q_tol, max_iter)
-    # full braking (Hybrid 1) is a candidate too: the search never does worse than it
-    q_best, (fuel, r) = 1.0, balanced_optimum(1.0)
-    for q, at_q in ((c, at_c), (d, at_d)):
-        if at_q[0] < fuel:
-            q_best, (fuel, r) = q, at_q
-    status = SEARCH_OK if math.isfinite(fuel) else r.status
-    return BrakingResult(status, q_best, r.p_va, r.s_cr_m, r.x, r.time_s, fuel, r.soc_end, r.recuperated_j,
-                         simulations)
