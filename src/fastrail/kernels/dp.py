@@ -26,7 +26,7 @@ import numpy as np
 
 from ._jit import jit, jit_inline
 from .families import FAMILY_HYDRO, family_of
-from .powertrain import clamp_input_torque, engine_power, fuel_rate, pump_point, simple_force_max, table
+from .powertrain import clamp_input_torque, engine_power, fuel_rate, pump_point, table, traction_force_max
 
 INF = np.inf
 KERNEL_STEP_S = 1.0  # the step of kernels.section: its traction limit lags the speed by up to this
@@ -93,8 +93,8 @@ def diesel_force_max(v, body, eng, tr, kw, kf, av_t, ct_t):
 
 @jit
 def traction_envelope(veh, v):
-    """Traction force limit [N] at each speed of ``v`` (the simple vehicle's cap, or the diesel's
-    best gear); ``veh`` a vehicle record (``kernels.params``)."""
+    """Traction force limit [N] at each speed of ``v`` (the simple family's caps and effort curve, or
+    the diesel's best gear); ``veh`` a vehicle record (``kernels.params``)."""
     body, eng, tr, drv = veh.body, veh.engine, veh.transmission, veh.drive
     kw, kf, av_t, ct_t = veh.gear_turbine_speed, veh.gear_wheel_force, veh.available_torque_nm, \
         veh.converter_turbine_torque_nm
@@ -103,7 +103,7 @@ def traction_envelope(veh, v):
         if family_of(veh) >= FAMILY_HYDRO:
             out[i] = diesel_force_max(v[i], body, eng, tr, kw, kf, av_t, ct_t)
         else:
-            out[i] = simple_force_max(drv.force_max_n, drv.power_max_w, v[i])
+            out[i] = traction_force_max(drv, veh.effort_force_n, v[i])
     return out
 
 
@@ -146,7 +146,7 @@ def transition_fuel(veh, f_static, ds, a, dt, vm, f_dyn, out, gear):
                         if g < 0:
                             rate, g = diesel_rate(f, v_lo, body, eng, tr, kw, kf, av_t, ct_t, c_tr, c_trl)
                         cost = rate * dt[t]
-                    elif f <= simple_force_max(drv.force_max_n, drv.power_max_w, v_lo) * (1.0 + 1e-12):
+                    elif f <= traction_force_max(drv, veh.effort_force_n, v_lo) * (1.0 + 1e-12):
                         cost = f * ds / drv.efficiency
             elif a[t] >= -bdec:
                 cost = idle_rate * dt[t] if hydro else drv.regen_share * f * ds

@@ -68,6 +68,10 @@ def pack_vehicle(vehicle):
         return _pack_battery_electric(vehicle)
     if isinstance(vehicle, DieselElectricVehicle):
         return _pack_diesel_electric(vehicle)
+    from ..vehicles.tractive_effort import TractiveEffortVehicle
+
+    if isinstance(vehicle, TractiveEffortVehicle):
+        return _pack_tractive_effort(vehicle)
     raise FastrailError(f"vehicle must be a fastrail vehicle, got {type(vehicle).__name__}")
 
 
@@ -186,6 +190,51 @@ def _pack_diesel_electric(veh):
                           generator_efficiency=veh.generator_efficiency, genset_inv_step_1_w=inv_dx)
     engine = make(Engine, idle_speed_rad_s=veh.engine.idle_speed_rpm * RPM)
     return make_vehicle(SIMPLE, **fields, engine=engine, genset_fuel_kg_s=_f64(fuel), genset_speed_rad_s=_f64(speed))
+
+
+EFFORT_GRID_MAX = 4000  # most intervals of the effort table (a curve whose points are off every coarser grid)
+
+
+def effort_table(speeds_m_s, forces_n):
+    """The effort curve on a uniform speed grid from 0 to its last point: (forces [N], 1 / step [s/m]).
+
+    The grid is the coarsest of at most EFFORT_GRID_MAX intervals that has every point of the curve
+    on a node (a curve given every 1 km/h, or at any speeds that are multiples of one step), so the
+    table is the curve exactly (linear between its points, constant beyond its ends, like
+    ``numpy.interp``); a curve without such a grid is sampled at EFFORT_GRID_MAX intervals (error at
+    a kink below a quarter of the slope change x the step). A one-point curve is a constant.
+    """
+    v = np.asarray(speeds_m_s, dtype=np.float64)
+    f = np.asarray(forces_n, dtype=np.float64)
+    v_end = float(v[-1])
+    if v_end <= 0.0:
+        return _f64(np.full(2, f[-1])), 1.0
+    r = v / v_end
+    n = EFFORT_GRID_MAX
+    for m in range(1, EFFORT_GRID_MAX + 1):
+        u = r * m
+        if np.all(np.abs(u - np.round(u)) <= 1e-9 * m):
+            n = m
+            break
+    grid = np.arange(n + 1) * (v_end / n)
+    tab = np.interp(grid, v, f)
+    if n < EFFORT_GRID_MAX:
+        # the points themselves, not their interpolation at a node rounded a hair off them
+        tab[np.round(r * n).astype(np.int64)] = f
+    return _f64(tab), n / v_end
+
+
+def _pack_tractive_effort(veh):
+    """The simple family with the effort curve as the traction limit: the force cap is the curve's
+    maximum (the adhesion limit it encodes) and there is no separate power cap."""
+    f = veh.effort_forces_n
+    tab, inv_dv = effort_table(veh.effort_speeds_m_s, f)
+    body = _body(veh, brake_decel_m_s2=veh.brake_decel_m_s2, n_units=1.0, adhesion_force_max_n=float(f.max()),
+                 accel_max_m_s2=1e9 if math.isinf(veh.accel_max_m_s2) else veh.accel_max_m_s2,
+                 res_const_n=veh.davis_a_n, res_linear_n_s_m=veh.davis_b_n_s_m, res_quad_n_s2_m2=veh.davis_c_n_s2_m2)
+    drive = make(Drive, force_max_n=float(f.max()), power_max_w=math.inf, efficiency=veh.efficiency,
+                 regen_share=veh.regen_fraction, effort_inv_step_s_m=inv_dv)
+    return make_vehicle(SIMPLE, body=body, drive=drive, effort_force_n=tab)
 
 
 class ConverterModel:

@@ -82,6 +82,7 @@ DRIVE = (
     P("generator_efficiency", "-", "generator efficiency of the diesel generator set", (SIMPLE,), 1.0),
     P("genset_inv_step_1_w", "1/W", "1 / grid step of the generator-set tables over electrical power",
       (SIMPLE,)),
+    P("effort_inv_step_s_m", "s/m", "1 / grid step of the tractive-effort table over speed", (SIMPLE,), 1.0),
 )
 
 ENGINE = (
@@ -146,6 +147,8 @@ BATTERY = (
     P("ocv_inv_step", "-", "1 / grid step of the open-circuit voltage table over SOC", (SIMPLE, HYBRID)),
 )
 
+EFFORT_NONE_N = 1e300  # the effort table of a vehicle without a curve: min(it, any cap) is the cap, exactly
+
 # tables on uniform grids starting at 0 (step 1 / the named ..._inv_step scalar), or per gear
 TABLES = (
     P("gear_turbine_speed", "rad/s per m/s", "per gear: turbine speed per train speed", HYDRO),
@@ -163,6 +166,9 @@ TABLES = (
     P("genset_fuel_kg_s", "kg/s", "diesel generator set: fuel rate of the whole set over electrical power "
       "(drive.genset_inv_step_1_w)", (SIMPLE,)),
     P("genset_speed_rad_s", "rad/s", "diesel generator set: engine speed over electrical power", (SIMPLE,)),
+    P("effort_force_n", "N", "tractive-effort curve F(v) at the wheel over speed (drive.effort_inv_step_s_m); the "
+      "traction limit is min(it, force_max_n, power_max_w / v), so a vehicle without a curve holds EFFORT_NONE_N",
+      (SIMPLE,), EFFORT_NONE_N),
 )
 
 GROUPS = {"body": BODY, "drive": DRIVE, "engine": ENGINE, "transmission": TRANSMISSION,
@@ -215,9 +221,12 @@ def make(cls, **values):
     return cls(*(p.dtype(values.get(p.name, p.neutral)) for p in params))
 
 
-def neutral_table():
-    """The table of a family that does not use it (two nodes: every lookup is defined)."""
-    return np.ones(2)
+def neutral_table(param=None):
+    """The table of a family or vehicle that does not use it (two nodes: every lookup is defined): ones,
+    or the constant neutral value the declaration ``param`` gives (the effort table's: no limit)."""
+    if param is None or param.neutral == 0.0:
+        return np.ones(2)
+    return np.full(2, float(param.neutral))
 
 
 def make_vehicle(family, **fields):
@@ -230,7 +239,7 @@ def make_vehicle(family, **fields):
     values = {name: fields[name] if name in fields else make(sub) for name, sub in SUB_RECORDS.items()}
     for t in TABLES:
         values[t.name] = np.ascontiguousarray(fields[t.name], dtype=np.float64) if t.name in fields \
-            else neutral_table()
+            else neutral_table(t)
     return cls(**values)
 
 

@@ -57,6 +57,16 @@ def simple_force_max(f_cap, p_cap, v):
 
 
 @jit
+def traction_force_max(drv, effort, v):
+    """Traction force limit of the simple family [N]: min(force cap, power cap / v, effort curve F(v)).
+
+    ``drv`` the :class:`~fastrail.kernels.params.Drive` record, ``effort`` the record's
+    ``effort_force_n`` table (``EFFORT_NONE_N`` for a vehicle without a curve, so the caps decide, bit
+    for bit; a tractive-effort vehicle's caps are its curve's maximum and inf)."""
+    return min(simple_force_max(drv.force_max_n, drv.power_max_w, v), table(v, drv.effort_inv_step_s_m, effort))
+
+
+@jit
 def engine_power(t_p, w_e, eng):
     """Engine shaft power [W] feeding gearbox input power t_p * w_e and the auxiliaries of eq. (1):
     P_ICE = P_in + P_aux,c + p_m P_ICE (``eng`` the :class:`~fastrail.kernels.params.Engine`)."""

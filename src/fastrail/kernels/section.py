@@ -65,6 +65,7 @@ from .powertrain import (
     shift,
     simple_force_max,
     table,
+    traction_force_max,
 )
 
 EPS_X = 1e-6  # [m] positions closer than this are the same point
@@ -152,6 +153,7 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
     tq_t, av_t, ct_t = veh.full_load_torque_nm, veh.available_torque_nm, veh.converter_turbine_torque_nm
     c_tr, c_trl, ocv_t = veh.converter_torque_ratio, veh.converter_tr_capacity, veh.ocv_v
     de_fuel, de_speed = veh.genset_fuel_kg_s, veh.genset_speed_rad_s
+    effort = veh.effort_force_n
     lim_x, lim_v, grd_x, grd_g, tgt_x, tgt_v, v_init = sec
     # derived once
     meff = body.rot_factor * body.mass_kg
@@ -287,7 +289,7 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
                         t_in = clamp_input_torque(table(w_e, tq_inv, av_t), w_e, eng.max_speed_rad_s, tr.input_torque_max_nm)
                     f_max = min(body.adhesion_force_max_n, body.n_units * t_in * kf[gear])
                 else:
-                    f_max = simple_force_max(drv.force_max_n, drv.power_max_w, v0)
+                    f_max = traction_force_max(drv, effort, v0)
                 a_trac = (f_max - f_res - f_grad) * inv_meff
                 if v <= 0.0 and regime == ACCEL and a_trac <= 0.0:
                     stalled = True

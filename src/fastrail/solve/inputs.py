@@ -95,7 +95,7 @@ def check_climbable(vehicle, section):
     veh = pack_vehicle(vehicle)
     body = veh.body
     if isinstance(veh, SimpleParams):
-        f_start = veh.drive.force_max_n
+        f_start = min(veh.drive.force_max_n, float(veh.effort_force_n[0]))  # the effort curve at rest
     else:
         # the converter's turbine torque at rest in first gear
         f_start = min(body.adhesion_force_max_n,
