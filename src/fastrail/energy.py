@@ -36,6 +36,8 @@ from .vehicles.components import RPM, Battery, Engine, Gearbox, MotorGenerator, 
 from .vehicles.conventional import HydroMechanicVehicle, SimpleVehicle
 from .vehicles.electric import BatteryElectricVehicle, DieselElectricVehicle, ElectricVehicle
 from .vehicles.hybrid import HybridVehicle
+from .vehicles.resistance import law_from_dict
+from .vehicles.tractive_effort import TractiveEffortVehicle
 
 __all__ = ["EnergyFlow", "FlowLine", "dwell_flow", "journey_flow", "section_flow", "vehicle_from_json"]
 
@@ -344,6 +346,9 @@ def _vehicle(d):
         return DieselElectricVehicle(**{**d, "engine": Engine(**d["engine"])})
     if kind == "battery-electric":
         return BatteryElectricVehicle(**{**d, "traction": _vehicle(d["traction"]), "battery": Battery(**d["battery"])})
+    if kind == "tractive-effort":
+        return TractiveEffortVehicle(**{**d, "effort_curve": tuple(tuple(p) for p in d["effort_curve"]),
+                                        "resistance": law_from_dict(d["resistance"])})
     raise FastrailError(f"no energy-flow account for vehicle kind {kind!r}")
 
 
@@ -381,6 +386,8 @@ def _kind(vehicle):
     kind = getattr(vehicle, "kind", None)
     if kind == "hybrid" and not vehicle.mg_enabled:
         return "hydro-mechanic"
+    if kind == "tractive-effort":
+        return "simple"  # the same account: wheel work / efficiency, a regeneration share credited
     return kind
 
 

@@ -115,7 +115,7 @@ def _row(vehicle, journey, co2_diesel, co2_grid):
     energy = journey.energy_kwh
     if kind == "battery-electric":
         grid = energy / vehicle.charging_efficiency
-    elif kind in ("electric", "simple"):
+    elif kind in ("electric", "simple", "tractive-effort"):
         grid = energy
     else:
         grid = 0.0

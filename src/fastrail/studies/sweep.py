@@ -27,7 +27,6 @@ from ..io.sweep_store import Store, plain, read_sweep
 from ..solve.inputs import SearchSettings, as_track, as_vehicle, check_reserve
 from ..solve.journey import reachable_targets, running_time_targets
 from ..solve.sections import fastest_rows, idle_fuel_rate_kg_s, optimise_chunk
-from ..vehicles.conventional import SimpleVehicle
 from ..vehicles.hybrid import HybridVehicle
 
 SETTINGS_PATHS = ("reserve", "optimise_braking")
@@ -197,7 +196,7 @@ def journey_summary(vehicle, track, reserve, braking, settings):
         if row.status != 0:
             raise InfeasibleError(f"subsection {sec.index} ({sec.origin} -> {sec.destination}): search status "
                                   f"{row.status} (time or SOC balance cannot be met)")
-    simple = isinstance(vehicle, SimpleVehicle)
+    simple = vehicle.cost_is_energy  # the simple and the tractive-effort vehicle (electric kinds: above)
     density = 1.0 if simple else vehicle.fuel_density_kg_l
     fuel = (sum(r.cost for r in rows) + dwell_fuel) / density
     fuel_fast = (sum(f for _, f in fastest) + fast_dwell_fuel) / density

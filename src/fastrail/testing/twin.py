@@ -101,6 +101,7 @@ from ..kernels.pack import max_steps_for, pack_vehicle
 from ..results import BATTERY_FIELDS, ELECTRIC_FIELDS, HYBRID_FIELDS, TRAJECTORY_FIELDS
 from ..vehicles.components import GRAVITY_M_S2, RPM
 from ..vehicles.conventional import HydroMechanicVehicle, SimpleVehicle
+from ..vehicles.tractive_effort import TractiveEffortVehicle
 
 # --- planner constants (the kernel's; a test checks that they are equal)
 EPS_X = 1e-6  # [m] positions closer than this are the same point
@@ -532,6 +533,31 @@ class SimpleTraction:
         # work < 0 when braking; the credit is the energy the brake returns
         returned = -self.regen_fraction * work if demand.wheel_force_n < 0.0 else 0.0
         return PhaseCost(fuel=self.regen_fraction * work, recuperated_j=returned)
+
+
+@dataclass(frozen=True)
+class EffortCurveTraction(SimpleTraction):
+    """The tractive-effort vehicle's traction (``fastrail.TractiveEffortVehicle``): the simple
+    vehicle's energy and regeneration, the traction limit its effort curve F(v).
+
+    The curve is the packed table (``pack_vehicle(...).effort_force_n``, the curve itself when its
+    points lie on one uniform grid, see ``fastrail.kernels.pack.effort_table``), and the limit is
+    written with the kernel's operations: min(the caps, F(v)) with the force cap the curve's maximum
+    and no power cap, so that the twin's trajectories are bit-identical to the kernel's.
+    """
+
+    effort: UniformTable = None
+
+    @classmethod
+    def of(cls, vehicle):
+        packed = pack_vehicle(vehicle)
+        return cls(force_max_n=float(max(f for _, f in vehicle.effort_curve)), power_max_w=math.inf,
+                   efficiency=vehicle.efficiency, regen_fraction=vehicle.regen_fraction,
+                   effort=UniformTable.from_packed(packed.effort_force_n, packed.drive.effort_inv_step_s_m))
+
+    def max_traction_force_n(self, gear, v_m_s):
+        """The effort curve at ``v_m_s`` (within the force cap, its own maximum) [N]."""
+        return min(super().max_traction_force_n(gear, v_m_s), self.effort(v_m_s))
 
 
 @dataclass(frozen=True)
@@ -1108,6 +1134,9 @@ def train_model(vehicle):
     if isinstance(vehicle, SimpleVehicle):
         return Train(**common, davis_a_n=vehicle.davis_a_n, davis_b_n_s_m=vehicle.davis_b_n_s_m,
                      davis_c_n_s2_m2=vehicle.davis_c_n_s2_m2, powertrain=SimpleTraction.of(vehicle))
+    if isinstance(vehicle, TractiveEffortVehicle):
+        return Train(**common, davis_a_n=vehicle.davis_a_n, davis_b_n_s_m=vehicle.davis_b_n_s_m,
+                     davis_c_n_s2_m2=vehicle.davis_c_n_s2_m2, powertrain=EffortCurveTraction.of(vehicle))
 
     if vehicle.is_electric:
         # the planner's braking deceleration (lowered without a friction brake), Davis resistance

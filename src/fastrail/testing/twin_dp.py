@@ -17,8 +17,11 @@ import numpy as np
 from ..kernels.pack import pack_vehicle
 from ..vehicles.components import GRAVITY_M_S2
 from ..vehicles.conventional import SimpleVehicle
+from ..vehicles.tractive_effort import TractiveEffortVehicle
 
 KERNEL_STEP_S = 1.0  # the step kernel's traction limit lags the speed by up to one step
+# vehicles whose cost is energy: Davis resistance, a traction limit, constant efficiency, regeneration
+ENERGY_VEHICLES = (SimpleVehicle, TractiveEffortVehicle)
 
 
 def lookup(x, inv_dx, tab):
@@ -40,7 +43,7 @@ class ReferenceProblem:
 
 def _static_forces(vehicle, section, n_stages, ds):
     mass = vehicle.mass_kg
-    if isinstance(vehicle, SimpleVehicle):
+    if isinstance(vehicle, ENERGY_VEHICLES):
         r0 = vehicle.davis_a_n
     else:
         r0 = vehicle.rolling_coefficient * mass * GRAVITY_M_S2
@@ -98,7 +101,7 @@ def build_problem_reference(vehicle, section, grid):
 
 def resistance_speed_part(vehicle, v_avg, e_avg):
     """Speed-dependent running resistance averaged over a stage: B <v> + C <v^2> [N]."""
-    if isinstance(vehicle, SimpleVehicle):
+    if isinstance(vehicle, ENERGY_VEHICLES):
         return vehicle.davis_b_n_s_m * v_avg + vehicle.davis_c_n_s2_m2 * e_avg
     c = 0.5 * vehicle.air_density_kg_m3 * vehicle.drag_coefficient * vehicle.frontal_area_m2
     return c * e_avg
@@ -174,13 +177,16 @@ def transition_cost_reference(problem, i, j, k, diesel):
     force = m_eff * a + resistance_speed_part(veh, v_avg, 0.5 * (j + k) * p.de) + p.static_force_n[i]
     v_mean = 0.5 * (vj + vk)
     v_slow = max(min(vj, vk), v_mean - abs(a) * KERNEL_STEP_S)
-    simple = isinstance(veh, SimpleVehicle)
+    simple = isinstance(veh, ENERGY_VEHICLES)
     if force > 0.0:
-        a_max = math.inf if simple else veh.accel_max_m_s2
+        a_max = math.inf if isinstance(veh, SimpleVehicle) else veh.accel_max_m_s2
         if abs(a) > a_max:
             return None
         if simple:
-            cap = min(veh.force_max_n, veh.power_max_w / v_slow) if v_slow > 0.0 else veh.force_max_n
+            if isinstance(veh, TractiveEffortVehicle):
+                cap = veh.force_max_n(v_slow)  # the effort curve (numpy.interp)
+            else:
+                cap = min(veh.force_max_n, veh.power_max_w / v_slow) if v_slow > 0.0 else veh.force_max_n
             return (force * p.ds / veh.efficiency, dt) if force <= cap * (1.0 + 1e-12) else None
         options = diesel.gear_options(force, v_mean) or diesel.gear_options(force, v_slow)
         return (min(options)[0] * dt, dt) if options else None
@@ -192,7 +198,7 @@ def transition_cost_reference(problem, i, j, k, diesel):
 def solve_reference(problem, lam):
     """Backward DP at time price ``lam``: (cost, fuel, time, nodes) from rest to rest."""
     p = problem
-    diesel = None if isinstance(p.vehicle, SimpleVehicle) else DieselModel(p.vehicle)
+    diesel = None if isinstance(p.vehicle, ENERGY_VEHICLES) else DieselModel(p.vehicle)
     cost_to_go = [math.inf] * p.n_nodes
     cost_to_go[0] = 0.0
     choice = []

@@ -23,6 +23,7 @@ Electric Review 29 (1926) 685-708; D. Wende, "Fahrdynamik des Schienenverkehrs",
 v00 = 100 km/h, dv_air = 15 km/h in ``src/TrainRuns.jl``).
 """
 
+import dataclasses
 from dataclasses import dataclass
 
 from .. import validation as val
@@ -267,6 +268,27 @@ def is_law(obj):
     return isinstance(obj, LAWS + (Composite,))
 
 
+def law_from_dict(d):
+    """The law whose fields ``d`` holds (``dataclasses.asdict`` of a law, e.g. from a result's vehicle
+    JSON): the class is the one whose field names are exactly ``d``'s keys.
+
+    Parameters
+    ----------
+    d : dict
+        Field names and values; a :class:`Composite`'s ``parts`` as ``[[law dict, mass_kg], ...]``.
+    """
+    if not isinstance(d, dict):
+        raise FastrailError(f"resistance must be a mapping of a law's fields, got {d!r}")
+    if set(d) == {"parts"}:
+        return Composite(tuple((law_from_dict(law), mass) for law, mass in d["parts"]))
+    for cls in LAWS:
+        names = set(cls.__dataclass_fields__)
+        required = {n for n, f in cls.__dataclass_fields__.items() if f.default is dataclasses.MISSING}
+        if required <= set(d) <= names:
+            return cls(**d)
+    raise FastrailError(f"resistance: no law has the fields {sorted(d)}")
+
+
 def force_n(law, mass_kg, v_m_s):
     """Resistance of ``law`` on ``mass_kg`` at speed ``v_m_s`` [N] (scalar or array).
 
@@ -283,4 +305,4 @@ def force_n(law, mass_kg, v_m_s):
     return a + b * v_m_s + c * v_m_s * v_m_s
 
 
-__all__ = ["Composite", "Davis", "Sauthoff", "Strahl", "Wende", "force_n"]
+__all__ = ["Composite", "Davis", "Sauthoff", "Strahl", "Wende", "force_n", "law_from_dict"]
