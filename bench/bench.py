@@ -47,6 +47,16 @@ def median_time(fn, repeat):
     return statistics.median(times)
 
 
+def tractive_effort_vehicle():
+    """The benchmark's simple vehicle as a tractive-effort vehicle: its caps min(94.4 kN, 440 kW / v)
+    as an effort curve every 1 km/h to 120 km/h (the table is that curve exactly), same body."""
+    from fastrail.vehicles.resistance import Davis
+
+    curve = [(k / 3.6, min(94400.0, 440e3 / (k / 3.6)) if k else 94400.0) for k in range(121)]
+    return fastrail.TractiveEffortVehicle(mass_kg=88000.0, rot_factor=1.08, effort_curve=curve, brake_decel_m_s2=0.9,
+                                          resistance=Davis(2070.0, 0.0, 3.3), efficiency=0.3, speed_max_m_s=33.33)
+
+
 def ns_per_step(vehicle, track, repeat, x=0.0, soc0=0.5):
     """Median ns per simulated 1 s step over every subsection, time-optimal and coasting runs."""
     veh = pack_vehicle(vehicle)
@@ -165,6 +175,7 @@ def main(argv=None):
     ns, steps = ns_per_step(vehicle, track, repeat)
     res["ns_per_step_diesel"] = ns
     res["ns_per_step_simple"], _ = ns_per_step(simple, track, repeat)
+    res["ns_per_step_tractive_effort"], _ = ns_per_step(tractive_effort_vehicle(), track, repeat)
     rate, sims, t_eval = evaluations_per_s(vehicle, track, repeat)
     res["evaluations_per_s"] = rate
     res["evaluations_per_table_i"] = sims
@@ -191,6 +202,7 @@ def main(argv=None):
     print(f"fastrail bench ({res['machine']['cpus']} CPUs, numba {numba.__version__}); medians of {repeat}")
     print(f"  ns per simulated 1 s step, diesel VT642 ........ {res['ns_per_step_diesel']:8.1f}  (target <= 60)")
     print(f"  ns per simulated 1 s step, simple vehicle ...... {res['ns_per_step_simple']:8.1f}")
+    print(f"  ns per simulated 1 s step, tractive effort ..... {res['ns_per_step_tractive_effort']:8.1f}")
     print(f"  subsection evaluations per second .............. {rate:10.0f}  ({sims} per Table I)")
     print(f"  Table I warm, 1 worker ......................... {res['table_i_warm_s_1_job']:8.3f} s")
     print(f"  Table I warm, 2 workers ........................ {res['table_i_warm_s_2_jobs']:8.3f} s  (target <= 0.5)")

@@ -6,7 +6,8 @@ before a kernel-interface change).
 Every figure is measured in fresh processes, the two checkouts in turn (A B A B ...), and the ratio
 new / ref is taken pair by pair, so a drift of the machine's speed cancels; medians are reported.
 
-* ns per simulated 1 s step (diesel VT642, parallel hybrid, simple vehicle): each checkout's own
+* ns per simulated 1 s step (diesel VT642, parallel hybrid, simple vehicle; the tractive-effort vehicle
+  of ``bench.tractive_effort_vehicle`` where the checkout has it): each checkout's own
   ``bench.ns_per_step`` (``simulate`` called from compiled code, a median of 3 after a warm-up), the
   least of ``--repeat`` such figures per process (the families in turn; on a shared machine other
   processes only ever add time);
@@ -39,11 +40,14 @@ _STEPS = r"""
 import json, sys
 sys.path.insert(0, BENCH_DIR)
 import fastrail
+import bench
 from bench import ns_per_step
 track = fastrail.load_track("maintalbahn")
 hybrid = fastrail.load_vehicle("vt642-hybrid")
 cases = {"diesel": (fastrail.load_vehicle("vt642"), 0.0, 0.5), "hybrid": (hybrid, 0.2, hybrid.battery.soc_start),
          "simple": (SIMPLE, 0.0, 0.5)}
+if hasattr(bench, "tractive_effort_vehicle"):  # a checkout with the tractive-effort vehicle
+    cases["tractive_effort"] = (bench.tractive_effort_vehicle(), 0.0, 0.5)
 # the least of REPEAT medians, the families in turn: other processes on a shared machine only ever add
 out = {k: [] for k in cases}
 for _ in range(REPEAT):
@@ -119,6 +123,9 @@ def main(argv=None):
         print(f"  pair {i + 1}: ns/step ref {a} new {b}", flush=True)
     for fam in ("diesel", "hybrid", "simple"):
         res[f"ns_per_step_{fam}"] = _summary(step_pairs, fam)
+    te = [b["tractive_effort"] for _, b in step_pairs if "tractive_effort" in b]
+    if te:  # this checkout only (the reference may not have it)
+        res["ns_per_step_tractive_effort_new"] = statistics.median(te)
     if not args.no_compile:
         cold_pairs, warm_pairs = [], []
         for i in range(args.pairs):
@@ -137,6 +144,8 @@ def main(argv=None):
     print(f"fastrail interface bench: new = {args.new}, ref = {args.ref}; medians of {args.pairs} pairs, "
           "ratio = new / ref pair by pair (min-max)")
     for key, v in res.items():
+        if key == "ns_per_step_tractive_effort_new":
+            print(f"  {key:<28} new {v:9.2f}")
         if isinstance(v, dict):
             print(f"  {key:<28} ref {v['ref_median']:9.2f}  new {v['new_median']:9.2f}  ratio "
                   f"{v['ratio_median']:.3f} ({v['ratio_min']:.3f}-{v['ratio_max']:.3f})")

@@ -3,9 +3,10 @@ mass with its rotating-mass factor and a braking rate.
 
 :class:`TractiveEffortVehicle` holds and validates that data and hands the compiled kernel what
 it will need (``effort_speeds_m_s``, ``effort_forces_n``, ``davis_*``, ``efficiency``,
-``regen_fraction``, ``brake_decel_m_s2``, ``speed_max_m_s``, ``accel_max_m_s2``). The kernel
-support for the curve is not there yet: ``fastrail.optimise`` and ``fastrail.time_optimal``
-refuse this vehicle until it lands.
+``regen_fraction``, ``brake_decel_m_s2``, ``speed_max_m_s``, ``accel_max_m_s2``). It runs on the
+simple vehicle's kernel family: the traction limit is the curve, packed as a table on a uniform
+speed grid (``fastrail.kernels.pack.effort_table``: the curve itself when its points lie on one grid
+of at most 4000 intervals, e.g. a curve given every 1 km/h), energy through the constant efficiency.
 """
 
 import dataclasses
