@@ -132,10 +132,24 @@ def test_resistance_law_validation():
         Composite(((Davis(1, 1, 1), -3.0),))
 
 
-def test_tractive_effort_vehicle_does_not_run_yet():
-    # the kernel support lands later: until then the runners refuse it with a FastrailError
-    with pytest.raises(FastrailError):
-        fastrail.time_optimal(te_vehicle(), line(2000.0))
+def test_tractive_effort_vehicle_runs():
+    # the kernel runs it on the simple family (tests/test_tractive_effort.py holds kernel == twin)
+    assert fastrail.time_optimal(te_vehicle(), line(2000.0)).time_s > 0.0
+
+
+@pytest.mark.parametrize("law", [Davis(1.0, 2.0, 3.0), Strahl(1.5, 2.5), Sauthoff(1.0, 1.5, 2.0),
+                                 Wende(2.0, 1.0, 3.0, traction_mass_share=0.6),
+                                 Composite(((Wende(2.0, 1.0, 3.0), 60e3), (Strahl(1.5, 2.5, 1.0), 400e3)))])
+def test_resistance_laws_round_trip_through_their_fields(law):
+    # a result's vehicle JSON holds the law as its fields (dataclasses.asdict); it is rebuilt from them
+    import dataclasses
+    import json
+
+    from fastrail.vehicles.resistance import law_from_dict
+
+    assert law_from_dict(json.loads(json.dumps(dataclasses.asdict(law)))) == law
+    with pytest.raises(FastrailError, match="no law has the fields"):
+        law_from_dict({"a_n": 1.0})
 
 
 # ---------------------------------------------------------------- round trips of the readers
@@ -512,6 +526,6 @@ def test_cli_optimise_reads_formats_and_writes_csv(tmp_path, capsys):
     assert "written to" in capsys.readouterr().out
     got = tabular.read_csv(out)
     assert set(got["section"]) == {0, 1} and got["position_m"][1] == 100.0
-    assert main(["optimise", "--vehicle", str(OSRD), "--track", str(TTO), "--jobs", "1"]) == 2
-    err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "fastrail: error:" in err
+    # the tractive-effort vehicle of an OSRD file runs too
+    assert main(["optimise", "--vehicle", str(OSRD), "--track", str(TTO), "--jobs", "1"]) == 0
+    assert "fastrail: error:" not in capsys.readouterr().err

@@ -18,7 +18,7 @@ from fastrail.kernels import section as kernel_section
 from fastrail.kernels.codes import ACCEL, BRAKE, COAST, OK
 from fastrail.kernels.dp import traction_envelope
 from fastrail.kernels.pack import effort_table, max_steps_for, pack_section, pack_vehicle
-from fastrail.kernels.params import EFFORT_NONE_N, RunTotals
+from fastrail.kernels.params import EFFORT_NONE_N, RunTotals, family_name
 from fastrail.results import TRAJECTORY_FIELDS
 from fastrail.studies.optimal_reference import DPGrid, build_problem, solve_compiled
 from fastrail.testing import twin as ref
@@ -122,7 +122,8 @@ def test_the_simple_kinds_keep_their_caps_bit_for_bit(vehicle):
 
 def test_packing_refuses_nothing_and_names_the_family():
     veh = pack_vehicle(TE)
-    assert type(veh).__name__ == "SimpleParams"
+    assert type(veh).__name__ == "SimpleEffortParams" and family_name(veh) == "simple"
+    assert type(pack_vehicle(simple_vehicle())).__name__ == "SimpleParams"
     assert veh.drive.power_max_w == math.inf and veh.drive.force_max_n == 120e3
     assert veh.body.res_const_n == TE.davis_a_n and veh.drive.efficiency == TE.efficiency
 

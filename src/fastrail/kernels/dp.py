@@ -25,8 +25,8 @@ import math
 import numpy as np
 
 from ._jit import jit, jit_inline
-from .families import FAMILY_HYDRO, family_of
-from .powertrain import clamp_input_torque, engine_power, fuel_rate, pump_point, table, traction_force_max
+from .families import FAMILY_HYDRO, family_of, has_effort_curve
+from .powertrain import clamp_input_torque, engine_power, fuel_rate, pump_point, simple_force_max, table, traction_force_max
 
 INF = np.inf
 KERNEL_STEP_S = 1.0  # the step of kernels.section: its traction limit lags the speed by up to this
@@ -102,8 +102,10 @@ def traction_envelope(veh, v):
     for i in range(v.shape[0]):
         if family_of(veh) >= FAMILY_HYDRO:
             out[i] = diesel_force_max(v[i], body, eng, tr, kw, kf, av_t, ct_t)
-        else:
+        elif has_effort_curve(veh):
             out[i] = traction_force_max(drv, veh.effort_force_n, v[i])
+        else:
+            out[i] = simple_force_max(drv.force_max_n, drv.power_max_w, v[i])
     return out
 
 
@@ -146,8 +148,11 @@ def transition_fuel(veh, f_static, ds, a, dt, vm, f_dyn, out, gear):
                         if g < 0:
                             rate, g = diesel_rate(f, v_lo, body, eng, tr, kw, kf, av_t, ct_t, c_tr, c_trl)
                         cost = rate * dt[t]
-                    elif f <= traction_force_max(drv, veh.effort_force_n, v_lo) * (1.0 + 1e-12):
-                        cost = f * ds / drv.efficiency
+                    else:
+                        cap = traction_force_max(drv, veh.effort_force_n, v_lo) if has_effort_curve(veh) else \
+                            simple_force_max(drv.force_max_n, drv.power_max_w, v_lo)
+                        if f <= cap * (1.0 + 1e-12):
+                            cost = f * ds / drv.efficiency
             elif a[t] >= -bdec:
                 cost = idle_rate * dt[t] if hydro else drv.regen_share * f * ds
         out[t] = cost

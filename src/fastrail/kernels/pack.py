@@ -234,7 +234,7 @@ def _pack_tractive_effort(veh):
                  res_const_n=veh.davis_a_n, res_linear_n_s_m=veh.davis_b_n_s_m, res_quad_n_s2_m2=veh.davis_c_n_s2_m2)
     drive = make(Drive, force_max_n=float(f.max()), power_max_w=math.inf, efficiency=veh.efficiency,
                  regen_share=veh.regen_fraction, effort_inv_step_s_m=inv_dv)
-    return make_vehicle(SIMPLE, body=body, drive=drive, effort_force_n=tab)
+    return make_vehicle(SIMPLE, effort_curve=True, body=body, drive=drive, effort_force_n=tab)
 
 
 class ConverterModel:

@@ -9,7 +9,8 @@ its neutral value); from the declarations come
 * the per-family vehicle records :class:`SimpleParams`, :class:`DieselParams` and
   :class:`HybridParams`: the six sub-records and the tables (numpy arrays, :data:`TABLES`).
 
-The three family records have the same fields (one kernel source types for all of them), but they
+The three family records (and :class:`SimpleEffortParams`, the simple family's record of a vehicle
+with an effort curve) have the same fields (one kernel source types for all of them), but they
 are distinct classes: Numba compiles every kernel once per record class, and
 ``kernels.families.family_of`` turns the class into a compile-time constant, so each family's step
 loop carries no code of the others. A family's record holds the neutral value of every parameter the
@@ -82,7 +83,7 @@ DRIVE = (
     P("generator_efficiency", "-", "generator efficiency of the diesel generator set", (SIMPLE,), 1.0),
     P("genset_inv_step_1_w", "1/W", "1 / grid step of the generator-set tables over electrical power",
       (SIMPLE,)),
-    P("effort_inv_step_s_m", "s/m", "1 / grid step of the tractive-effort table over speed", (SIMPLE,), 1.0),
+    P("effort_inv_step_s_m", "s/m", "1 / grid step of the tractive-effort table over speed", (SIMPLE,)),
 )
 
 ENGINE = (
@@ -147,7 +148,7 @@ BATTERY = (
     P("ocv_inv_step", "-", "1 / grid step of the open-circuit voltage table over SOC", (SIMPLE, HYBRID)),
 )
 
-EFFORT_NONE_N = 1e300  # the effort table of a vehicle without a curve: min(it, any cap) is the cap, exactly
+EFFORT_NONE_N = 1e300  # the effort table of a record without a curve: no limit (min(it, a cap) is the cap)
 
 # tables on uniform grids starting at 0 (step 1 / the named ..._inv_step scalar), or per gear
 TABLES = (
@@ -167,8 +168,8 @@ TABLES = (
       "(drive.genset_inv_step_1_w)", (SIMPLE,)),
     P("genset_speed_rad_s", "rad/s", "diesel generator set: engine speed over electrical power", (SIMPLE,)),
     P("effort_force_n", "N", "tractive-effort curve F(v) at the wheel over speed (drive.effort_inv_step_s_m); the "
-      "traction limit is min(it, force_max_n, power_max_w / v), so a vehicle without a curve holds EFFORT_NONE_N",
-      (SIMPLE,), EFFORT_NONE_N),
+      "traction limit is min(it, force_max_n, power_max_w / v) in a SimpleEffortParams record; the other records "
+      "hold EFFORT_NONE_N and do not read it", (SIMPLE,), EFFORT_NONE_N),
 )
 
 GROUPS = {"body": BODY, "drive": DRIVE, "engine": ENGINE, "transmission": TRANSMISSION,
@@ -205,10 +206,14 @@ _VEHICLE_FIELDS = [*SUB_RECORDS.items(), *((t.name, np.ndarray) for t in TABLES)
 _VEHICLE_DOC = _doc("Packed vehicle of the {} family: sub-records {} and the tables", TABLES)
 
 SimpleParams = record_run("SimpleParams", _VEHICLE_FIELDS, _VEHICLE_DOC.format(SIMPLE, ", ".join(SUB_RECORDS)))
+# the simple family with an effort curve (the tractive-effort vehicle): its own record class, so the
+# curve's lookup is compiled into its loop only and the other simple kinds' loop stays as it was
+SimpleEffortParams = record_run("SimpleEffortParams", _VEHICLE_FIELDS,
+                                _VEHICLE_DOC.format(SIMPLE + " (with an effort curve)", ", ".join(SUB_RECORDS)))
 DieselParams = record_run("DieselParams", _VEHICLE_FIELDS, _VEHICLE_DOC.format(DIESEL, ", ".join(SUB_RECORDS)))
 HybridParams = record_run("HybridParams", _VEHICLE_FIELDS, _VEHICLE_DOC.format(HYBRID, ", ".join(SUB_RECORDS)))
 FAMILY_RECORDS = {SIMPLE: SimpleParams, DIESEL: DieselParams, HYBRID: HybridParams}
-FAMILY_OF_RECORD = {cls: family for family, cls in FAMILY_RECORDS.items()}
+FAMILY_OF_RECORD = {**{cls: family for family, cls in FAMILY_RECORDS.items()}, SimpleEffortParams: SIMPLE}
 
 
 def make(cls, **values):
@@ -229,10 +234,11 @@ def neutral_table(param=None):
     return np.full(2, float(param.neutral))
 
 
-def make_vehicle(family, **fields):
+def make_vehicle(family, effort_curve=False, **fields):
     """The vehicle record of ``family`` from its sub-records and tables by name; sub-records not given
-    are neutral, tables not given :func:`neutral_table`."""
-    cls = FAMILY_RECORDS[family]
+    are neutral, tables not given :func:`neutral_table`. ``effort_curve``: the simple family's record
+    with an effort curve (:class:`SimpleEffortParams`)."""
+    cls = SimpleEffortParams if effort_curve and family == SIMPLE else FAMILY_RECORDS[family]
     unknown = set(fields) - set(cls._fields)
     if unknown:
         raise KeyError(f"{cls.__name__} has no field {sorted(unknown)}")

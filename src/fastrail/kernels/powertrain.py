@@ -58,11 +58,11 @@ def simple_force_max(f_cap, p_cap, v):
 
 @jit
 def traction_force_max(drv, effort, v):
-    """Traction force limit of the simple family [N]: min(force cap, power cap / v, effort curve F(v)).
+    """Traction force limit of a record with an effort curve [N]: min(force cap, power cap / v, F(v)).
 
     ``drv`` the :class:`~fastrail.kernels.params.Drive` record, ``effort`` the record's
-    ``effort_force_n`` table (``EFFORT_NONE_N`` for a vehicle without a curve, so the caps decide, bit
-    for bit; a tractive-effort vehicle's caps are its curve's maximum and inf)."""
+    ``effort_force_n`` table (a tractive-effort vehicle's caps are its curve's maximum and inf). Records
+    without a curve take :func:`simple_force_max` alone (``kernels.families.has_effort_curve``)."""
     return min(simple_force_max(drv.force_max_n, drv.power_max_w, v), table(v, drv.effort_inv_step_s_m, effort))
 
 

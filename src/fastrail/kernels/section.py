@@ -22,7 +22,7 @@ import math
 import numpy as np
 
 from ._jit import jit, jit_inline
-from .families import FAMILY_HYBRID, FAMILY_HYDRO, family_of
+from .families import FAMILY_HYBRID, FAMILY_HYDRO, family_of, has_effort_curve
 from .codes import ACCEL, BRAKE, COAST, CRUISE, OK, OVERRUN, SRC_BATTERY, SRC_GENSET, STALL, STEP_CAP
 from .layout import (
     NREC,
@@ -154,6 +154,7 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
     c_tr, c_trl, ocv_t = veh.converter_torque_ratio, veh.converter_tr_capacity, veh.ocv_v
     de_fuel, de_speed = veh.genset_fuel_kg_s, veh.genset_speed_rad_s
     effort = veh.effort_force_n
+    effort_on = has_effort_curve(veh)  # a compile-time constant, like the family
     lim_x, lim_v, grd_x, grd_g, tgt_x, tgt_v, v_init = sec
     # derived once
     meff = body.rot_factor * body.mass_kg
@@ -288,8 +289,10 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
                         w_e = max(w_t, w_idle)
                         t_in = clamp_input_torque(table(w_e, tq_inv, av_t), w_e, eng.max_speed_rad_s, tr.input_torque_max_nm)
                     f_max = min(body.adhesion_force_max_n, body.n_units * t_in * kf[gear])
-                else:
+                elif effort_on:
                     f_max = traction_force_max(drv, effort, v0)
+                else:
+                    f_max = simple_force_max(drv.force_max_n, drv.power_max_w, v0)
                 a_trac = (f_max - f_res - f_grad) * inv_meff
                 if v <= 0.0 and regime == ACCEL and a_trac <= 0.0:
                     stalled = True

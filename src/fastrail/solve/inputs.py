@@ -9,7 +9,7 @@ import numpy as np
 from .. import validation as val
 from ..errors import FastrailError, InfeasibleError
 from ..io.toml import load_track, load_vehicle
-from ..kernels.params import SimpleParams
+from ..kernels.params import SIMPLE, family_name
 from ..kernels.pack import pack_vehicle
 from ..track import Track
 from ..vehicles.base import VehicleKind
@@ -94,7 +94,7 @@ def check_climbable(vehicle, section):
     """Refuse a subsection with an uphill the vehicle cannot start on (names the gradient)."""
     veh = pack_vehicle(vehicle)
     body = veh.body
-    if isinstance(veh, SimpleParams):
+    if family_name(veh) == SIMPLE:
         f_start = min(veh.drive.force_max_n, float(veh.effort_force_n[0]))  # the effort curve at rest
     else:
         # the converter's turbine torque at rest in first gear
