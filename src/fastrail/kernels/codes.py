@@ -30,9 +30,10 @@ STATUS_NAMES = {OK: "ok", STEP_CAP: "step cap reached", STALL: "stalled (cannot 
 
 # search status
 SEARCH_OK = 0
-SEARCH_INFEASIBLE = 1  # the target time cannot be met
-SEARCH_EARLY = 2  # even coasting at once arrives before the target time
+SEARCH_INFEASIBLE = 1  # the target time cannot be met (below the time-optimal time)
+SEARCH_EARLY = 2  # even coasting at once arrives before the target time (above the slowest run searched)
 SEARCH_SIM_FAILED = 3
 SEARCH_SOC_LOW = 4  # even the most charging (x = -1) leaves the battery below its starting SOC
 SEARCH_SOC_HIGH = 5  # even pure M/G drive (x = 1) leaves the battery above its starting SOC
 SEARCH_SOC_JUMP = 6  # the final SOC jumps across the starting SOC: no x balances it to soc_tol
+SEARCH_TIME_JUMP = 7  # the running time jumps across the target: no (p_va, s_cr) the searches reach meets it

@@ -300,6 +300,18 @@ class PRange(NamedTuple):
     simulations: int
 
 
+class Crossing(NamedTuple):
+    """``search``'s fallbacks: a plan (p_va, s_cr) whose running time meets the target (or the
+    status saying why none was found)."""
+
+    status: int
+    p_va: float
+    s_cr_m: float
+    time_s: float
+    cost: float
+    simulations: int
+
+
 class Balance(NamedTuple):
     """``balance_soc``: the boosting factor with SOC(end) = SOC(start)."""
 

@@ -19,8 +19,9 @@ from .codes import (
     SEARCH_SOC_HIGH,
     SEARCH_SOC_JUMP,
     SEARCH_SOC_LOW,
+    SEARCH_TIME_JUMP,
 )
-from .params import Balance, BrakingResult, CruiseEnd, Evaluation, PRange, SearchLimits, SearchResult
+from .params import Balance, BrakingResult, CruiseEnd, Crossing, Evaluation, PRange, SearchLimits, SearchResult
 from .section import run
 
 INV_PHI = (math.sqrt(5.0) - 1.0) / 2.0
@@ -33,7 +34,8 @@ def solve_cruise_end(veh, sec, length, p_va, q, target_t, lim, x=0.0, soc0=0.5):
 
     Time falls as s_cr grows (coasting later). Returns a ``CruiseEnd``.
     SEARCH_INFEASIBLE: even without coasting the run is slower than the target;
-    SEARCH_EARLY: even coasting from the end of the acceleration it arrives before the target.
+    SEARCH_EARLY: even coasting from the end of the acceleration it arrives before the target;
+    SEARCH_TIME_JUMP: the time jumps across the target (the bracket closed without meeting it).
     """
     max_steps, t_tol = lim.max_steps, lim.t_tol
     r = run(veh, sec, length, p_va, length, q, x, soc0, max_steps)
@@ -68,6 +70,9 @@ def solve_cruise_end(veh, sec, length, p_va, q, target_t, lim, x=0.0, soc0=0.5):
             hi = mid
         if hi - lo <= lim.s_cr_tol_m:
             break
+    if abs(best_t - target_t) > t_tol:
+        # the bracket closed on a jump of the time (or the iterations ran out): not met
+        return CruiseEnd(SEARCH_TIME_JUMP, best_x, best_t, best_f, n)
     return CruiseEnd(SEARCH_OK, best_x, best_t, best_f, n)
 
 
@@ -232,6 +237,224 @@ def fuel_at(veh, sec, length, p_va, q, target_t, soc0, balance, lim):
     return Evaluation(bs.cost, ce.s_cr_m, bs.x, bs.time_s, bs.soc_end, bs.recuperated_j, n)
 
 
+P_RES = 1e-12  # [-] p_va and path brackets narrower than this have closed on a jump of the time
+
+
+@jit
+def p_for_time(veh, sec, length, s_cr, q, target_t, lim):
+    """p_va in [``lim.p_floor``, ``lim.p_ceil``] at which the run with cruise end ``s_cr`` meets
+    ``target_t`` to ``lim.t_tol``. Returns a ``Crossing``.
+
+    A bracketed root search (false position with the Illinois correction) on the bracket
+    [p_floor, p_ceil], where the time crosses the target: it needs no monotone time in p_va (the
+    bracket always holds a crossing; continuity gives one) and meets the time tolerance, not a
+    p_va tolerance -- where s_cr has no authority (a descent on which coasting holds v_d with the
+    brake) the time falls ~10^2 s per unit of p_va, and only p_va itself can meet it.
+    SEARCH_INFEASIBLE: even p_ceil is too slow; SEARCH_EARLY: even p_floor is too fast;
+    SEARCH_TIME_JUMP: the bracket closed on a jump of the time.
+    """
+    max_steps, t_tol = lim.max_steps, lim.t_tol
+    r = run(veh, sec, length, lim.p_ceil, s_cr, q, 0.0, 0.5, max_steps)
+    if r.status != OK:
+        return Crossing(SEARCH_SIM_FAILED, lim.p_ceil, s_cr, r.time_s, r.cost, 1)
+    if r.time_s > target_t + t_tol:
+        return Crossing(SEARCH_INFEASIBLE, lim.p_ceil, s_cr, r.time_s, r.cost, 1)
+    if r.time_s >= target_t - t_tol:
+        return Crossing(SEARCH_OK, lim.p_ceil, s_cr, r.time_s, r.cost, 1)
+    hi, f_hi = lim.p_ceil, r.time_s - target_t  # fast end: f < 0
+    r = run(veh, sec, length, lim.p_floor, s_cr, q, 0.0, 0.5, max_steps)
+    if r.status != OK:
+        return Crossing(SEARCH_SIM_FAILED, lim.p_floor, s_cr, r.time_s, r.cost, 2)
+    if r.time_s < target_t - t_tol:
+        return Crossing(SEARCH_EARLY, lim.p_floor, s_cr, r.time_s, r.cost, 2)
+    if r.time_s <= target_t + t_tol:
+        return Crossing(SEARCH_OK, lim.p_floor, s_cr, r.time_s, r.cost, 2)
+    lo, f_lo = lim.p_floor, r.time_s - target_t  # slow end: f > 0
+    n = 2
+    side = 0
+    p = lo
+    for _ in range(lim.max_iter):
+        p = (lo * f_hi - hi * f_lo) / (f_hi - f_lo)
+        if not (lo < p < hi):
+            p = 0.5 * (lo + hi)
+        r = run(veh, sec, length, p, s_cr, q, 0.0, 0.5, max_steps)
+        n += 1
+        if r.status != OK:
+            return Crossing(SEARCH_SIM_FAILED, p, s_cr, r.time_s, r.cost, n)
+        f = r.time_s - target_t
+        if abs(f) <= t_tol:
+            return Crossing(SEARCH_OK, p, s_cr, r.time_s, r.cost, n)
+        if f > 0.0:
+            lo, f_lo = p, f
+            if side == -1:
+                f_hi *= 0.5
+            side = -1
+        else:
+            hi, f_hi = p, f
+            if side == 1:
+                f_lo *= 0.5
+            side = 1
+        if hi - lo <= P_RES:
+            break
+    return Crossing(SEARCH_TIME_JUMP, p, s_cr, r.time_s, r.cost, n)
+
+
+@jit_inline
+def _path_point(u, length, p_floor, p_ceil, path):
+    """(p_va, s_cr) at u in [0, 2] on a path from the fastest run (u = 0: p_ceil, no coasting) to the
+    slowest (u = 2: p_floor, coasting at once). Path 0 first lowers p_va without coasting, then
+    moves the cruise end back; path 1 first moves the cruise end back at p_ceil, then lowers p_va."""
+    w = min(u, 1.0)
+    v = max(u - 1.0, 0.0)
+    if path == 0:
+        return p_ceil + (p_floor - p_ceil) * w, length * (1.0 - v)
+    return p_ceil + (p_floor - p_ceil) * v, length * (1.0 - w)
+
+
+@jit
+def path_crossing(veh, sec, length, q, target_t, lim, path):
+    """A plan meeting ``target_t`` to ``lim.t_tol`` by bisection along ``_path_point``'s path
+    ``path``: the running time is continuous along it and runs from the time-optimal time to the
+    slowest the searches reach, so every target between them has a crossing, whatever the shape of
+    the time in (p_va, s_cr). Returns a ``Crossing``; SEARCH_INFEASIBLE below the fastest,
+    SEARCH_EARLY above the slowest, SEARCH_TIME_JUMP where the bisection closed on a jump."""
+    max_steps, t_tol = lim.max_steps, lim.t_tol
+    p, s_cr = _path_point(0.0, length, lim.p_floor, lim.p_ceil, path)
+    r = run(veh, sec, length, p, s_cr, q, 0.0, 0.5, max_steps)
+    n = 1
+    if r.status != OK:
+        return Crossing(SEARCH_SIM_FAILED, p, s_cr, r.time_s, r.cost, n)
+    if abs(r.time_s - target_t) <= t_tol:
+        return Crossing(SEARCH_OK, p, s_cr, r.time_s, r.cost, n)
+    if r.time_s > target_t:
+        return Crossing(SEARCH_INFEASIBLE, p, s_cr, r.time_s, r.cost, n)
+    p, s_cr = _path_point(2.0, length, lim.p_floor, lim.p_ceil, path)
+    r = run(veh, sec, length, p, s_cr, q, 0.0, 0.5, max_steps)
+    n += 1
+    if r.status != OK:
+        return Crossing(SEARCH_SIM_FAILED, p, s_cr, r.time_s, r.cost, n)
+    if abs(r.time_s - target_t) <= t_tol:
+        return Crossing(SEARCH_OK, p, s_cr, r.time_s, r.cost, n)
+    if r.time_s < target_t:
+        return Crossing(SEARCH_EARLY, p, s_cr, r.time_s, r.cost, n)
+    lo, hi = 0.0, 2.0  # lo: time below the target, hi: above
+    for _ in range(lim.max_iter):
+        mid = 0.5 * (lo + hi)
+        p, s_cr = _path_point(mid, length, lim.p_floor, lim.p_ceil, path)
+        r = run(veh, sec, length, p, s_cr, q, 0.0, 0.5, max_steps)
+        n += 1
+        if r.status != OK:
+            return Crossing(SEARCH_SIM_FAILED, p, s_cr, r.time_s, r.cost, n)
+        if abs(r.time_s - target_t) <= t_tol:
+            return Crossing(SEARCH_OK, p, s_cr, r.time_s, r.cost, n)
+        if r.time_s > target_t:
+            hi = mid
+        else:
+            lo = mid
+        if hi - lo <= P_RES:
+            break
+    return Crossing(SEARCH_TIME_JUMP, p, s_cr, r.time_s, r.cost, n)
+
+
+@jit
+def _plan_cost(veh, sec, length, c, q, soc0, balance, lim):
+    """The ``Evaluation`` of a plan ``c`` (a ``Crossing``) that meets the time: its cost, with x for
+    the SOC balance of a hybrid (``balance``); cost inf where the time or the balance fails."""
+    if c.status != SEARCH_OK:
+        return Evaluation(math.inf, c.s_cr_m, 0.0, c.time_s, soc0, 0.0, c.simulations)
+    if not balance:
+        return Evaluation(c.cost, c.s_cr_m, 0.0, c.time_s, soc0, 0.0, c.simulations)
+    bs = balance_soc(veh, sec, length, c.p_va, c.s_cr_m, q, soc0, lim)
+    n = c.simulations + bs.simulations
+    cost = bs.cost if bs.status == SEARCH_OK else math.inf
+    return Evaluation(cost, c.s_cr_m, bs.x, bs.time_s, bs.soc_end, bs.recuperated_j, n)
+
+
+@jit_inline
+def _s_bound(veh, sec, length, p, q, target_t, lim, slow_low):
+    """The end of the cruise-end range at desired-speed fraction ``p`` where its time crosses
+    ``target_t`` (bisection on s_cr to max(s_cr_tol_m, p_tol x length)); ``slow_low``: the lower
+    bound, where p (p_ceil) becomes fast enough; else the upper one, where p (p_floor) becomes too
+    fast. Returns (status, s, simulations)."""
+    tol = max(lim.s_cr_tol_m, lim.p_tol * length)
+    lo, hi = 0.0, length  # lo: slow side, hi: fast side (time falls as s_cr grows)
+    n = 0
+    for _ in range(lim.max_iter):
+        if hi - lo <= tol:
+            break
+        mid = 0.5 * (lo + hi)
+        r = run(veh, sec, length, p, mid, q, 0.0, 0.5, lim.max_steps)
+        n += 1
+        if r.status != OK:
+            return SEARCH_SIM_FAILED, mid, n
+        if r.time_s > target_t:
+            lo = mid
+        else:
+            hi = mid
+    return SEARCH_OK, (hi if slow_low else lo), n
+
+
+@jit
+def optimise_cruise_end(veh, sec, length, q, target_t, soc0, balance, lim):
+    """The p_va search turned around, for where it cannot meet the time (``optimise_section``'s
+    fallback): golden section on the cruise end s_cr for minimum cost, p_va in every evaluation by
+    ``p_for_time``. On a descent steeper than the coasting equilibrium coasting holds v_d with the
+    brake, s_cr has (almost) no authority on the time and the p_va range meeting it shrinks to a
+    point; along s_cr that range is wide. Returns a ``SearchResult`` (cost inf where nothing met
+    the time). The s_cr range: where p_ceil is fast enough and p_floor slow enough."""
+    max_steps, t_tol = lim.max_steps, lim.t_tol
+    n = 0
+    r = run(veh, sec, length, lim.p_ceil, 0.0, q, 0.0, 0.5, max_steps)
+    n += 1
+    a = 0.0
+    if r.status == OK and r.time_s > target_t + t_tol:
+        st, a, k = _s_bound(veh, sec, length, lim.p_ceil, q, target_t, lim, True)
+        n += k
+    r = run(veh, sec, length, lim.p_floor, length, q, 0.0, 0.5, max_steps)
+    n += 1
+    b = length
+    if r.status == OK and r.time_s < target_t - t_tol:
+        st, b, k = _s_bound(veh, sec, length, lim.p_floor, q, target_t, lim, False)
+        n += k
+    if b < a:
+        return SearchResult(SEARCH_INFEASIBLE, lim.p_floor, a, 0.0, math.nan, math.inf, soc0, 0.0, n, 0)
+    tol = max(lim.s_cr_tol_m, lim.p_tol * length)
+    c = b - INV_PHI * (b - a)
+    d = a + INV_PHI * (b - a)
+    kc = p_for_time(veh, sec, length, c, q, target_t, lim)
+    ec = _plan_cost(veh, sec, length, kc, q, soc0, balance, lim)
+    kd = p_for_time(veh, sec, length, d, q, target_t, lim)
+    ed = _plan_cost(veh, sec, length, kd, q, soc0, balance, lim)
+    n += ec.simulations + ed.simulations
+    it = 0
+    while b - a > tol and it < lim.max_iter:
+        it += 1
+        if ec.cost <= ed.cost:
+            b, d, ed, kd = d, c, ec, kc
+            c = b - INV_PHI * (b - a)
+            kc = p_for_time(veh, sec, length, c, q, target_t, lim)
+            ec = _plan_cost(veh, sec, length, kc, q, soc0, balance, lim)
+            n += ec.simulations
+        else:
+            a, c, ec, kc = c, d, ed, kd
+            d = a + INV_PHI * (b - a)
+            kd = p_for_time(veh, sec, length, d, q, target_t, lim)
+            ed = _plan_cost(veh, sec, length, kd, q, soc0, balance, lim)
+            n += ed.simulations
+    k, best = kc, ec
+    if ed.cost < best.cost:
+        k, best = kd, ed
+    for s_end in (a, b):
+        ke = p_for_time(veh, sec, length, s_end, q, target_t, lim)
+        e = _plan_cost(veh, sec, length, ke, q, soc0, balance, lim)
+        n += e.simulations
+        if e.cost < best.cost:
+            k, best = ke, e
+    st = SEARCH_OK if math.isfinite(best.cost) else SEARCH_INFEASIBLE
+    return SearchResult(st, k.p_va, best.s_cr_m, best.x, best.time_s, best.cost, best.soc_end, best.recuperated_j,
+                        n, it)
+
+
 @jit
 def optimise_section(veh, sec, length, q, target_t, soc0, balance, lim):
     """Fuel-optimal p_va by golden-section search (to a bracket of ``lim.p_tol``); in each evaluation
@@ -271,14 +494,38 @@ def optimise_section(veh, sec, length, q, target_t, soc0, balance, lim):
         n += e.simulations
         if e.cost < best.cost:
             p, best = p_end, e
-    st = SEARCH_OK
-    if not math.isfinite(best.cost):
-        # every candidate failed: on time (INFEASIBLE) or, for a hybrid, on the SOC balance
-        st = SEARCH_INFEASIBLE
-        if balance and abs(best.time_s - target_t) <= lim.t_tol:
-            st = SEARCH_SOC_LOW if best.soc_end < soc0 else SEARCH_SOC_HIGH
-    return SearchResult(st, p, best.s_cr_m, best.x, best.time_s, best.cost, best.soc_end, best.recuperated_j, n,
-                        it)
+    if math.isfinite(best.cost):
+        return SearchResult(SEARCH_OK, p, best.s_cr_m, best.x, best.time_s, best.cost, best.soc_end,
+                            best.recuperated_j, n, it)
+    if balance and abs(best.time_s - target_t) <= lim.t_tol:
+        # the time was met, the SOC balance failed
+        st = SEARCH_SOC_LOW if best.soc_end < soc0 else SEARCH_SOC_HIGH
+        return SearchResult(st, p, best.s_cr_m, best.x, best.time_s, best.cost, best.soc_end, best.recuperated_j,
+                            n, it)
+    # no candidate met the time (the search assumed time monotone in p_va and s_cr, or its p_va range
+    # shrank below p_tol): bracket what is feasible instead -- the search along s_cr, then a crossing
+    # on a path from the fastest to the slowest run, which exists for every target between them
+    rb = optimise_cruise_end(veh, sec, length, q, target_t, soc0, balance, lim)
+    n += rb.simulations
+    if rb.status == SEARCH_OK:
+        return SearchResult(SEARCH_OK, rb.p_va, rb.s_cr_m, rb.x, rb.time_s, rb.cost, rb.soc_end, rb.recuperated_j,
+                            n, it + rb.iterations)
+    st = SEARCH_TIME_JUMP
+    for path in (0, 1):
+        c = path_crossing(veh, sec, length, q, target_t, lim, path)
+        n += c.simulations
+        if c.status == SEARCH_INFEASIBLE or c.status == SEARCH_EARLY or c.status == SEARCH_SIM_FAILED:
+            st = c.status
+            break
+        if c.status == SEARCH_OK:
+            e = _plan_cost(veh, sec, length, c, q, soc0, balance, lim)
+            n += e.simulations
+            if math.isfinite(e.cost):
+                return SearchResult(SEARCH_OK, c.p_va, e.s_cr_m, e.x, e.time_s, e.cost, e.soc_end, e.recuperated_j,
+                                    n, it)
+            st = SEARCH_SOC_LOW if e.soc_end < soc0 else SEARCH_SOC_HIGH
+            return SearchResult(st, c.p_va, e.s_cr_m, e.x, e.time_s, e.cost, e.soc_end, e.recuperated_j, n, it)
+    return SearchResult(st, p, best.s_cr_m, best.x, best.time_s, best.cost, best.soc_end, best.recuperated_j, n, it)
 
 
 @jit_inline

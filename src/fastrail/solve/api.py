@@ -16,6 +16,7 @@ from ..kernels.codes import (
     SEARCH_EARLY,
     SEARCH_INFEASIBLE,
     SEARCH_OK,
+    SEARCH_TIME_JUMP,
 )
 from ..kernels.pack import max_steps_for, pack_limits, pack_section, pack_vehicle
 from ..kernels.search import solve_cruise_end
@@ -79,6 +80,11 @@ def evaluate_section(vehicle, track, index, p_va, target_time_s=None, x=0.0, q=1
         raise InfeasibleError(
             f"{section_label(section)}: target_time_s = {target:g} s is longer than coasting right after "
             f"the acceleration at p_va = {p_va:g} ({t:.2f} s); lower p_va or the target"
+        )
+    if st == SEARCH_TIME_JUMP:
+        raise InfeasibleError(
+            f"{section_label(section)}: target_time_s = {target:g} s cannot be met at p_va = {p_va:g}: the running "
+            f"time jumps across it as s_cr moves (closest {t:.2f} s); change p_va or the target"
         )
     if st != SEARCH_OK:
         raise SimulationError(f"{section_label(section)}: simulation failed while solving s_cr")

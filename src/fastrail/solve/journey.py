@@ -11,10 +11,12 @@ from .. import validation as val
 from ..errors import FastrailError, InfeasibleError, SimulationError
 from ..kernels.codes import (
     OK,
+    SEARCH_EARLY,
     SEARCH_INFEASIBLE,
     SEARCH_OK,
     SEARCH_SOC_HIGH,
     SEARCH_SOC_LOW,
+    SEARCH_TIME_JUMP,
 )
 from ..kernels.pack import max_steps_for, pack_section, pack_vehicle
 from ..kernels.section import NO_COAST, run
@@ -100,6 +102,22 @@ def time_range_text(vehicle, section, q, settings):
     return f"feasible range [{lo}, {hi}] s"
 
 
+def infeasible_time_text(vehicle, section, target, status, q=1.0, settings=None):
+    """Why a subsection's running time ``target`` cannot be met (a search ``status``), with the feasible
+    range of running times (:func:`time_range_text`)."""
+    rng = time_range_text(vehicle, section, q, settings)
+    if status == SEARCH_INFEASIBLE:
+        why = "it is below the minimum (time-optimal) running time of this vehicle"
+        if vehicle.hybrid_active:
+            why += " (a hybrid runs its diesel's running times; its own extra mass makes it slower)"
+    elif status == SEARCH_EARLY:
+        why = (f"it is above the slowest run the searches reach (desired speed p_floor = "
+               f"{as_settings(settings).p_floor:g} of the top speed, coasting from the end of the acceleration)")
+    else:
+        why = "the running time jumps across it (no desired speed and cruise end meets it to time_tol_s)"
+    return f"{section_label(section)}: running time {target:.2f} s cannot be met: {why}; {rng}"
+
+
 def running_time_targets(vehicle, track, reserve=0.10, q=1.0, running_times_s=None, settings=None):
     """The running time of every subsection for :func:`optimise` [s]: the time-optimal time x
     (1 + ``reserve``) -- the diesel's for a hybrid, as in the paper -- at most the subsection's
@@ -176,9 +194,8 @@ def optimised_sections(vehicle, track, targets, n_jobs, q, braking, settings, so
     hybrid = vehicle.hybrid_active
     plans = []
     for i, ((sec, target), (_, st, p, s_cr, x, q_opt, t, f, sims)) in enumerate(zip(items, rows)):
-        if st == SEARCH_INFEASIBLE:
-            raise InfeasibleError(f"{section_label(sec)}: running time {target:.2f} s cannot be met: "
-                                  f"{time_range_text(vehicle, sec, q, settings)}")
+        if st in (SEARCH_INFEASIBLE, SEARCH_EARLY, SEARCH_TIME_JUMP):
+            raise InfeasibleError(infeasible_time_text(vehicle, sec, target, st, q, settings))
         if st == SEARCH_SOC_LOW:
             raise InfeasibleError(
                 f"{section_label(sec)}: the battery cannot be balanced -- even charging with x = -1 ends "
