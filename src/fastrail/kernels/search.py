@@ -25,6 +25,7 @@ from .params import Balance, BrakingResult, CruiseEnd, Crossing, Evaluation, PRa
 from .section import run
 
 INV_PHI = (math.sqrt(5.0) - 1.0) / 2.0
+X_MAX = 2.0  # x in (1, 2]: drive as at x = 1, recuperate the share 2 - x (kernels.section.simulate)
 
 
 @jit
@@ -166,9 +167,11 @@ def _balance(status, x, r, n):
 @jit
 def balance_soc(veh, sec, length, p_va, s_cr, q, soc0, lim):
     """Boosting factor x in [-1, 1] with SOC(end) = SOC(start) to ``lim.soc_tol`` (or an x bracket of
-    ``lim.x_tol``): the paper's balance per subsection.
+    ``lim.x_tol``): the paper's balance per subsection; where even pure M/G drive (x = 1) ends above
+    the start (a long descent), x in (1, ``X_MAX``]: the M/G drives as at x = 1 and recuperates only
+    the share 2 - x of what it could, the friction brake taking the surplus.
 
-    SOC(end) falls monotonically as x grows. A bracketed root search on [-1, 1]: false position
+    SOC(end) falls monotonically as x grows. A bracketed root search on [-1, 1] (or [1, 2]): false position
     with the Illinois correction, which keeps the bisection's guarantee (the bracket always holds
     the root) but needs ~6 simulations instead of ~20, because SOC(end) is close to linear in x.
     Returns a ``Balance``.
@@ -185,12 +188,23 @@ def balance_soc(veh, sec, length, p_va, s_cr, q, soc0, lim):
     r = run(veh, sec, length, p_va, s_cr, q, 1.0, soc0, max_steps)
     if r.status != OK:
         return _balance(SEARCH_SIM_FAILED, 1.0, r, 2)
-    if r.soc_end > soc0 + soc_tol:
-        return _balance(SEARCH_SOC_HIGH, 1.0, r, 2)
-    if r.soc_end >= soc0 - soc_tol:
-        return _balance(SEARCH_OK, 1.0, r, 2)
-    hi, f_hi = 1.0, r.soc_end - soc0
     n = 2
+    if r.soc_end > soc0 + soc_tol:
+        # even pure M/G drive ends above the start (a long descent): recuperate less, x in (1, 2]
+        lo, f_lo = 1.0, r.soc_end - soc0
+        r = run(veh, sec, length, p_va, s_cr, q, X_MAX, soc0, max_steps)
+        n = 3
+        if r.status != OK:
+            return _balance(SEARCH_SIM_FAILED, X_MAX, r, n)
+        if r.soc_end > soc0 + soc_tol:
+            return _balance(SEARCH_SOC_HIGH, X_MAX, r, n)
+        if r.soc_end >= soc0 - soc_tol:
+            return _balance(SEARCH_OK, X_MAX, r, n)
+        hi, f_hi = X_MAX, r.soc_end - soc0
+    elif r.soc_end >= soc0 - soc_tol:
+        return _balance(SEARCH_OK, 1.0, r, 2)
+    else:
+        hi, f_hi = 1.0, r.soc_end - soc0
     side = 0
     x = 0.0
     for _ in range(lim.max_iter):

@@ -132,8 +132,10 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
     Parameters: ``veh`` the vehicle record (``kernels.params``: ``SimpleParams``, ``DieselParams`` or
     ``HybridParams``) and ``sec`` the section tuple of ``fastrail.kernels.pack``; ``length`` [m];
     ``p_va`` desired-speed fraction; ``s_cr`` cruise end [m] (``NO_COAST`` never coasts); ``q``
-    braking-force factor; ``x`` boosting factor of eq. (9) and ``soc0`` the starting state of
-    charge (hybrid and battery-electric only; ignored otherwise); ``rec`` a (NREC, n) array filled
+    braking-force factor; ``x`` boosting factor of eq. (9) in [-1, 2] and ``soc0`` the starting
+    state of charge (hybrid and battery-electric only; ignored otherwise) -- x in (1, 2] is a hybrid
+    that drives as at x = 1 and recuperates only the share 2 - x of what it could (the friction
+    brake takes the rest: the SOC balance on a long descent); ``rec`` a (NREC, n) array filled
     per step when n > 0.
 
     Returns a :class:`~fastrail.kernels.params.RunTotals` (its ``cost``: fuel [kg] or energy [J] by
@@ -180,7 +182,7 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
     # ECMS: x in [-1, 1] maps monotonically to the equivalence factor s = s0 8^(-x) [kg/J] (a larger
     # x makes the battery cheaper, so the SOC ends lower: balance_soc's contract holds unchanged)
     ecms = hyb and mg.strategy == 1
-    s_eq = mg.ecms_s0_kg_j * 8.0 ** (-x)
+    s_eq = mg.ecms_s0_kg_j * 8.0 ** (-min(x, 1.0))
     idle_unit = fuel_rate(eng, w_idle, p_idle)
     soc = soc0
     e_rec = 0.0
@@ -409,7 +411,7 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
                                                      idle_unit, eng, mg, bat)
                         else:
                             # eq. (9): the M/G takes the share x of the shaft power (through clutch C2)
-                            share = x * p_shaft
+                            share = min(x, 1.0) * p_shaft
                         p_mg, p_el, p_dc, p_batt, i_b, on = hybrid_power(
                             share / c2_eta if share > 0.0 else share * c2_eta, w_e, True, soc, tau, u0, mg, bat)
                         req = share / c2_eta if share > 0.0 else share * c2_eta
@@ -483,6 +485,8 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
                         # braking power at the gearbox input after axle and gear losses, capped by the
                         # input torque limit; what the M/G and battery cannot take, the friction brake does
                         p_in = min(-f_net / body.n_units * v0 * kf[g_rec] / kw[g_rec], tr.input_torque_max_nm * w_g)
+                        if x > 1.0:
+                            p_in *= max(2.0 - x, 0.0)  # recuperation capped: the friction brake takes the rest
                         p_mg, p_el, p_dc, p_batt, i_b, on = hybrid_power(
                             -p_in * c2_eta, w_g, True, soc, tau, u0, mg, bat)
                         if p_dc < 0.0:

@@ -364,7 +364,7 @@ def allocate_time(vehicle, track, total_time_s=None, windows=None, reserve=0.10,
     settings = as_settings(settings)
     reserve = check_reserve(reserve)
     q = val.number("q", q, 0.0, 1.0, lo_open=True)
-    validate_journey(vehicle, track)
+    vehicle = validate_journey(vehicle, track)
     n = len(track.sections)
     windows = _check_windows(windows, n)
     base = np.array(running_time_targets(vehicle, track, reserve, q, running_times_s))

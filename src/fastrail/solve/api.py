@@ -21,7 +21,7 @@ from ..kernels.codes import (
 from ..kernels.pack import max_steps_for, pack_limits, pack_section, pack_vehicle
 from ..kernels.search import solve_cruise_end
 from ..kernels.section import NO_COAST
-from .inputs import check_reserve, allocation_name, as_settings, as_track, as_vehicle, check_climbable, check_n_jobs, check_p_va, check_x_q, section_label, validate_journey
+from .inputs import check_reserve, allocation_name, as_settings, as_track, as_vehicle, check_climbable, check_n_jobs, check_p_va, check_x_q, on_line, section_label, validate_journey
 from .allocation import allocate_time
 from .energy_management import with_strategy
 from .sections import battery_sections, section_result
@@ -64,6 +64,7 @@ def evaluate_section(vehicle, track, index, p_va, target_time_s=None, x=0.0, q=1
     p_va = check_p_va(p_va)
     x, q = check_x_q(vehicle, x, q)
     section = track.sections[index]
+    vehicle = on_line(vehicle, track)
     check_climbable(vehicle, section)
     if target_time_s is None:
         return section_result(vehicle, section, p_va, NO_COAST, q, None, x=x)
@@ -111,7 +112,7 @@ def time_optimal(vehicle, track, q=1.0):
     """
     vehicle, track = as_vehicle(vehicle), as_track(track)
     q = val.number("q", q, 0.0, 1.0, lo_open=True)
-    validate_journey(vehicle, track)
+    vehicle = validate_journey(vehicle, track)
     if vehicle.runs_on_battery:
         rows = [(sec, 1.0, NO_COAST, q, None, 1) for sec in track.sections]
         sections, dwell_j = battery_sections(vehicle, rows)
@@ -191,7 +192,7 @@ def optimise(vehicle, track, reserve=0.10, n_jobs=2, settings=None, q=1.0, optim
         raise FastrailError("optimise_braking needs a hybrid vehicle with its M/G enabled or an electric vehicle with "
                             "regenerative braking (it trades braking force for recuperation)")
     allocation = allocation_name(allocation, windows)
-    validate_journey(vehicle, track)
+    vehicle = validate_journey(vehicle, track)
     if allocation == "optimal":
         return allocate_time(vehicle, track, total_time_s=total_time_s, windows=windows, reserve=reserve,
                              n_jobs=n_jobs, settings=settings, q=q, optimise_braking=optimise_braking,

@@ -124,9 +124,19 @@ def check_x_q(vehicle, x, q):
                             "motor/generator (allowed: x = 0)")
     return x, q
 
+def on_line(vehicle, track):
+    """The vehicle as it runs on ``track`` (:meth:`VehicleKind.on_line` at the line's highest limit:
+    an all-electric brake is judged at the speeds it will run, not at the vehicle's top speed)."""
+    top = max(sec.max_limit_m_s for sec in track.sections)
+    return vehicle.on_line(top)
+
+
 def validate_journey(vehicle, track):
+    """The vehicle on ``track`` (:func:`on_line`), once every subsection is checked climbable."""
+    vehicle = on_line(vehicle, track)
     for sec in track.sections:
         check_climbable(vehicle, sec)
+    return vehicle
 
 def allocation_name(allocation, windows):
     if allocation not in ("uniform", "optimal"):

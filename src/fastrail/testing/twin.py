@@ -821,8 +821,9 @@ class ParallelHybrid(DieselPowertrain):
     # --- ECMS: the M/G power minimising fuel rate + s U_oc I in a traction phase (per unit)
     def ecms_equivalence_kg_j(self, boost):
         """s = s0 8^(-x): x in [-1, 1] maps monotonically onto [s0 / 8, 8 s0]; a larger x makes
-        the battery cheaper, so the SOC ends lower (the contract of the SOC balance on x)."""
-        return self.ecms_s0_kg_j * 8.0 ** (-boost)
+        the battery cheaper, so the SOC ends lower (the contract of the SOC balance on x); x in (1, 2]
+        drives as x = 1 (and recuperates less)."""
+        return self.ecms_s0_kg_j * 8.0 ** (-min(boost, 1.0))
 
     def ecms_cost_rate(self, mg_power_w, speed_rad_s, shaft_power_w, ocv_v, s_kg_j):
         """Fuel rate of one engine running for what the M/G leaves + s x chemical power [kg/s]."""
@@ -966,7 +967,7 @@ class ParallelHybrid(DieselPowertrain):
         if demand.wheel_force_n < 0.0 and demand.v_step_start_m_s > 0.0:
             gear = self.recuperation_gear(demand.v_step_start_m_s)
             if gear is not None:
-                return self.recuperation_phase(demand, gear, soc)
+                return self.recuperation_phase(demand, gear, soc, boost)
         return self.decoupled_phase(demand, soc)
 
     def traction_phase(self, demand, soc, boost):
@@ -977,7 +978,7 @@ class ParallelHybrid(DieselPowertrain):
         if self.strategy == "ecms":
             mg_request, pure_share = self.ecms_choice(speed, shaft_power, soc, tau, self.ecms_equivalence_kg_j(boost))
         else:
-            mg_request = boost * shaft_power  # eq. (9)
+            mg_request = min(boost, 1.0) * shaft_power  # eq. (9); x in (1, 2] drives as x = 1
         if mg_request < 0.0:  # charging: at most what the engine can spare on top of the traction
             mg_request = -min(-mg_request, max(self.spare_shaft_power_w(speed, shaft_power), 0.0))
         flows, mg_delivered = self.share_on_the_shaft(mg_request, speed, soc, tau)
@@ -1008,15 +1009,18 @@ class ParallelHybrid(DieselPowertrain):
             return None
         return gear
 
-    def recuperation_phase(self, demand, gear, soc):
+    def recuperation_phase(self, demand, gear, soc, boost=0.0):
         """Mode 6: the M/G takes the braking power at the gearbox input, after axle gear and gears,
         within the input torque limit; the friction brake takes the rest. The M/G never takes more
         than the brake gives: where it must generate more for the auxiliaries (SOC floor), the
-        engine closes C1 and supplies the difference."""
+        engine closes C1 and supplies the difference. A boosting factor x in (1, 2] recuperates only
+        the share 2 - x (the SOC balance on a long descent)."""
         tau, v0 = demand.duration_s, demand.v_step_start_m_s
         speed = self.turbine_speed_rad_s(gear, v0)
         wheel_power = -demand.wheel_force_n / self.n_units * v0
         braking_power = min(wheel_power * self.gears[gear].efficiency, self.input_torque_max_nm * speed)
+        if boost > 1.0:
+            braking_power *= max(2.0 - boost, 0.0)
         flows, mg_delivered = self.share_on_the_shaft(-braking_power, speed, soc, tau)
         engine_shaft_power = -braking_power - mg_delivered
         if engine_shaft_power > 0.0:

@@ -36,6 +36,8 @@ class Vehicle(Protocol):
 
     def fastest_vehicle(self): ...
 
+    def on_line(self, top_speed_m_s): ...
+
     def replace(self, **changes): ...
 
 
@@ -79,4 +81,9 @@ class VehicleKind:
     def fastest_vehicle(self):
         """The vehicle of the time-optimal run (a hybrid runs it purely diesel-driven, as in the
         paper)."""
+        return self
+
+    def on_line(self, top_speed_m_s):
+        """The vehicle as it runs on a line whose highest speed limit is ``top_speed_m_s`` [m/s] (an
+        all-electric brake is judged at the speeds it will run); most kinds are unchanged."""
         return self

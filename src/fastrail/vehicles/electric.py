@@ -24,6 +24,7 @@ from .components import RPM, Battery, Engine
 from .conventional import check_running_gear
 
 EFF_MIN = 0.01  # efficiencies below 1 % are input errors (and 1/eff would overflow on denormals)
+BRAKE_DECEL_MIN = 0.05  # [m/s^2] the least deceleration an all-electric brake must give at the top speed
 
 
 def _efficiency(name, value):
@@ -53,9 +54,11 @@ class ElectricVehicle(VehicleKind):
 
     ``friction_brake=False`` (benchmark cases): all braking is electric. The planner's braking
     curves use one constant deceleration b, so b is then lowered to one the electric brake can
-    always give: b = min(brake_decel_m_s2, min(F_regen, P_regen / v_max) / (k1 m)), the weakest
-    point of min(F_regen, P_regen / v) over 0 < v <= speed_max_m_s, resistance not counted (it only
-    helps). Braking to hold a limit downhill beyond the caps still needs friction; that share shows
+    always give: b = min(brake_decel_m_s2, min(F_regen, P_regen / v_top) / (k1 m)), the weakest
+    point of min(F_regen, P_regen / v) over 0 < v <= v_top, resistance not counted (it only helps).
+    v_top is the highest speed the vehicle will run: ``speed_max_m_s`` or, on a line
+    (``line_speed_max_m_s``, set by the solvers from the line's highest limit), the lower of the two.
+    At least 0.05 m/s^2 is needed there. Braking to hold a limit downhill beyond the caps still needs friction; that share shows
     as ``braking work - electric brake work`` (``SectionResult.friction_brake_kwh``).
 
     Parameters
@@ -90,6 +93,10 @@ class ElectricVehicle(VehicleKind):
         Electrical auxiliaries (HVAC, lighting, compressors) drawn all the time [W].
     speed_max_m_s : float
         Maximum speed v_max [m/s].
+    line_speed_max_m_s : float, optional
+        Highest speed limit of the line the vehicle runs on [m/s] (set by the solvers,
+        :meth:`on_line`); None: judged at ``speed_max_m_s``. Only the electric brake of
+        ``friction_brake=False`` depends on it.
     name : str
         Name shown in results.
     """
@@ -109,6 +116,7 @@ class ElectricVehicle(VehicleKind):
     davis_c_n_s2_m2: float
     aux_power_w: float = 0.0
     speed_max_m_s: float = 100.0
+    line_speed_max_m_s: float = None
     name: str = field(default="electric")
 
     def __post_init__(self):
@@ -120,10 +128,23 @@ class ElectricVehicle(VehicleKind):
         if not isinstance(self.friction_brake, bool):
             raise FastrailError(f"friction_brake must be true or false, got {self.friction_brake!r}")
         val.number("aux_power_w", self.aux_power_w, 0.0, 1e7)
-        if not self.friction_brake and self.planner_brake_decel_m_s2 < 0.05:
+        _optional_cap("line_speed_max_m_s", self.line_speed_max_m_s)
+        if self.friction_brake:
+            return
+        if self.line_speed_max_m_s is None:
+            # the power cap is judged on the line (the solvers' on_line); the force cap binds at any speed
+            f = math.inf if self.regen_force_max_n is None else self.regen_force_max_n
+            if f / (self.rot_factor * self.mass_kg) < BRAKE_DECEL_MIN:
+                raise FastrailError(
+                    f"friction_brake = false: the electric brake force cap regen_force_max_n = {f:g} N gives only "
+                    f"{f / (self.rot_factor * self.mass_kg):.3g} m/s^2; at least {BRAKE_DECEL_MIN:g} m/s^2 is needed")
+        elif self.planner_brake_decel_m_s2 < BRAKE_DECEL_MIN:
+            where = ("the line's highest limit" if self.brake_speed_m_s < self.speed_max_m_s
+                     else "the vehicle's top speed")
             raise FastrailError(
                 f"friction_brake = false: the electric brake gives only {self.planner_brake_decel_m_s2:.3g} m/s^2 at "
-                f"{self.speed_max_m_s:g} m/s (regen_force_max_n, regen_power_max_w); at least 0.05 m/s^2 is needed")
+                f"{self.brake_speed_m_s:g} m/s ({where}; regen_force_max_n, regen_power_max_w); at least "
+                f"{BRAKE_DECEL_MIN:g} m/s^2 is needed")
 
     kind = "electric"
     cost_is_energy = True
@@ -136,12 +157,27 @@ class ElectricVehicle(VehicleKind):
         return math.inf
 
     @property
+    def brake_speed_m_s(self):
+        """The highest speed the vehicle will run, where its electric brake is weakest: ``speed_max_m_s``,
+        or the line's highest limit if lower (``line_speed_max_m_s``) [m/s]."""
+        if self.line_speed_max_m_s is None:
+            return self.speed_max_m_s
+        return min(self.speed_max_m_s, self.line_speed_max_m_s)
+
+    @property
     def electric_brake_decel_m_s2(self):
-        """The deceleration the electric brake alone gives at its weakest speed (v_max) [m/s^2]."""
+        """The deceleration the electric brake alone gives at its weakest speed (``brake_speed_m_s``) [m/s^2]."""
         f = math.inf if self.regen_force_max_n is None else self.regen_force_max_n
         if self.regen_power_max_w is not None:
-            f = min(f, self.regen_power_max_w / self.speed_max_m_s)
+            f = min(f, self.regen_power_max_w / self.brake_speed_m_s)
         return f / (self.rot_factor * self.mass_kg)
+
+    def on_line(self, top_speed_m_s):
+        """The vehicle as it runs on a line whose highest limit is ``top_speed_m_s`` [m/s]: only an
+        all-electric brake (``friction_brake=False``) is judged there; otherwise the vehicle itself."""
+        if self.friction_brake or self.line_speed_max_m_s == top_speed_m_s:
+            return self
+        return self.replace(line_speed_max_m_s=float(top_speed_m_s))
 
     @property
     def planner_brake_decel_m_s2(self):
@@ -341,6 +377,11 @@ class BatteryElectricVehicle(VehicleKind):
 
     def planning_vehicle(self):
         return self.as_electric()
+
+    def on_line(self, top_speed_m_s):
+        """The vehicle on a line whose highest limit is ``top_speed_m_s`` (its traction's :meth:`ElectricVehicle.on_line`)."""
+        traction = self.traction.on_line(top_speed_m_s)
+        return self if traction is self.traction else self.replace(traction=traction)
     n_units = 1
 
     mass_kg = property(lambda self: self.traction.mass_kg)
