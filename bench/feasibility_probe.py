@@ -6,6 +6,9 @@ each outcome into one class:
 
 * ``optimised`` -- every subsection met its running time, ``|SectionResult.time_s - target_time_s|
   <= settings.time_tol_s`` (hybrids also ``|soc_end - soc_start| <= settings.soc_tol``);
+* ``soc-carried`` -- a hybrid optimised with the deficit rule (``solve.sections.carry_deficits``): a
+  subsection that cannot balance carries its deficit, later ones recover it, the journey ends at
+  the starting SOC;
 * ``missed-time`` / ``soc-unbalanced`` -- ``optimise`` returned, but not within those tolerances;
 * ``refused-feasible`` -- refused with "running time ... cannot be met" although that target is at
   least the subsection's own time-optimal running time (``fastrail.time_optimal`` of the vehicle):
@@ -72,7 +75,7 @@ KIND_IDS = {k: i for i, k in enumerate(KINDS)}
 SETTINGS = fastrail.SearchSettings()
 G = 9.81
 
-OUTCOMES = ("optimised", "missed-time", "soc-unbalanced", "refused-feasible", "refused-infeasible",
+OUTCOMES = ("optimised", "soc-carried", "missed-time", "soc-unbalanced", "refused-feasible", "refused-infeasible",
             "battery-unbalanced", "start-up-gradient", "vehicle-refused", "other")
 
 # the reproduction case (VT642, 87.6 t; subsection 4 is the failing one)
@@ -218,7 +221,15 @@ def run_journey(rec):
     if vehicle.hybrid_active:
         soc = max(abs(s.soc_end - s.soc_start) for s in opt.sections)
         rec["max_soc_miss"] = soc
-        if not soc <= SETTINGS.soc_tol:
+        deficits = opt.settings.get("soc_deficits")
+        start = vehicle.battery.soc_start
+        if deficits and abs(opt.sections[-1].soc_end - start) <= SETTINGS.soc_tol and all(
+                abs(s.soc_end - s.soc_start) <= SETTINGS.soc_tol or s.index in {d[0] for d in deficits}
+                or abs(s.soc_end - start) <= SETTINGS.soc_tol for s in opt.sections):
+            # the deficit rule (solve.sections.carry_deficits): carried, recovered, journey balanced
+            rec["outcome"] = "soc-carried"
+            rec["message"] = "deficits carried on subsections " + ", ".join(str(d[0]) for d in deficits)
+        elif not soc <= SETTINGS.soc_tol:
             rec["outcome"] = "soc-unbalanced"
             worst = max(opt.sections, key=lambda s: abs(s.soc_end - s.soc_start))
             rec["message"] = f"subsection {worst.index}: SOC {worst.soc_start:.6f} -> {worst.soc_end:.6f}"
@@ -233,13 +244,13 @@ def run_journey(rec):
 
 # --- report -------------------------------------------------------------------------------------------
 
-SHORT = {"refused-infeasible": "target below own time-optimal", "battery-unbalanced": "battery cannot be balanced",
+SHORT = {"soc-carried": "SOC deficit carried, journey balanced", "refused-infeasible": "target below own time-optimal", "battery-unbalanced": "battery cannot be balanced",
          "start-up-gradient": "start-up gradient", "soc-unbalanced": "SOC not balanced"}
 
 
 def _other_cell(recs):
     parts = []
-    for outcome in ("refused-infeasible", "battery-unbalanced", "soc-unbalanced", "start-up-gradient"):
+    for outcome in ("soc-carried", "refused-infeasible", "battery-unbalanced", "soc-unbalanced", "start-up-gradient"):
         k = sum(r["outcome"] == outcome for r in recs)
         if k:
             parts.append(f"{k} {SHORT[outcome]}")

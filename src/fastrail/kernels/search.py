@@ -165,7 +165,7 @@ def _balance(status, x, r, n):
 
 
 @jit
-def balance_soc(veh, sec, length, p_va, s_cr, q, soc0, lim):
+def balance_soc(veh, sec, length, p_va, s_cr, q, soc0, lim, soc_goal=-1.0):
     """Boosting factor x in [-1, 1] with SOC(end) = SOC(start) to ``lim.soc_tol`` (or an x bracket of
     ``lim.x_tol``): the paper's balance per subsection; where even pure M/G drive (x = 1) ends above
     the start (a long descent), x in (1, ``X_MAX``]: the M/G drives as at x = 1 and recuperates only
@@ -174,37 +174,39 @@ def balance_soc(veh, sec, length, p_va, s_cr, q, soc0, lim):
     SOC(end) falls monotonically as x grows. A bracketed root search on [-1, 1] (or [1, 2]): false position
     with the Illinois correction, which keeps the bisection's guarantee (the bracket always holds
     the root) but needs ~6 simulations instead of ~20, because SOC(end) is close to linear in x.
-    Returns a ``Balance``.
+    ``soc_goal`` >= 0: SOC(end) = soc_goal instead (a deficit carried from an earlier subsection is
+    recovered). Returns a ``Balance``.
     """
     max_steps, soc_tol = lim.max_steps, lim.soc_tol
+    goal = soc0 if soc_goal < 0.0 else soc_goal
     r = run(veh, sec, length, p_va, s_cr, q, -1.0, soc0, max_steps)
     if r.status != OK:
         return _balance(SEARCH_SIM_FAILED, -1.0, r, 1)
-    if r.soc_end < soc0 - soc_tol:
+    if r.soc_end < goal - soc_tol:
         return _balance(SEARCH_SOC_LOW, -1.0, r, 1)
-    if r.soc_end <= soc0 + soc_tol:
+    if r.soc_end <= goal + soc_tol:
         return _balance(SEARCH_OK, -1.0, r, 1)
-    lo, f_lo = -1.0, r.soc_end - soc0  # f > 0: SOC ends too high, x too small
+    lo, f_lo = -1.0, r.soc_end - goal  # f > 0: SOC ends too high, x too small
     r = run(veh, sec, length, p_va, s_cr, q, 1.0, soc0, max_steps)
     if r.status != OK:
         return _balance(SEARCH_SIM_FAILED, 1.0, r, 2)
     n = 2
-    if r.soc_end > soc0 + soc_tol:
+    if r.soc_end > goal + soc_tol:
         # even pure M/G drive ends above the start (a long descent): recuperate less, x in (1, 2]
-        lo, f_lo = 1.0, r.soc_end - soc0
+        lo, f_lo = 1.0, r.soc_end - goal
         r = run(veh, sec, length, p_va, s_cr, q, X_MAX, soc0, max_steps)
         n = 3
         if r.status != OK:
             return _balance(SEARCH_SIM_FAILED, X_MAX, r, n)
-        if r.soc_end > soc0 + soc_tol:
+        if r.soc_end > goal + soc_tol:
             return _balance(SEARCH_SOC_HIGH, X_MAX, r, n)
-        if r.soc_end >= soc0 - soc_tol:
+        if r.soc_end >= goal - soc_tol:
             return _balance(SEARCH_OK, X_MAX, r, n)
-        hi, f_hi = X_MAX, r.soc_end - soc0
-    elif r.soc_end >= soc0 - soc_tol:
+        hi, f_hi = X_MAX, r.soc_end - goal
+    elif r.soc_end >= goal - soc_tol:
         return _balance(SEARCH_OK, 1.0, r, 2)
     else:
-        hi, f_hi = 1.0, r.soc_end - soc0
+        hi, f_hi = 1.0, r.soc_end - goal
     side = 0
     x = 0.0
     for _ in range(lim.max_iter):
@@ -215,7 +217,7 @@ def balance_soc(veh, sec, length, p_va, s_cr, q, soc0, lim):
         n += 1
         if r.status != OK:
             return _balance(SEARCH_SIM_FAILED, x, r, n)
-        f = r.soc_end - soc0
+        f = r.soc_end - goal
         if abs(f) <= soc_tol or hi - lo <= lim.x_tol:
             break
         if f > 0.0:
@@ -228,14 +230,14 @@ def balance_soc(veh, sec, length, p_va, s_cr, q, soc0, lim):
             if side == 1:
                 f_lo *= 0.5
             side = 1
-    if abs(r.soc_end - soc0) > soc_tol:
+    if abs(r.soc_end - goal) > soc_tol:
         # the bracket closed on a jump of SOC(end) (or the iterations ran out): not balanced
         return _balance(SEARCH_SOC_JUMP, x, r, n)
     return _balance(SEARCH_OK, x, r, n)
 
 
 @jit
-def fuel_at(veh, sec, length, p_va, q, target_t, soc0, balance, lim):
+def fuel_at(veh, sec, length, p_va, q, target_t, soc0, balance, lim, soc_goal=-1.0):
     """Fuel with s_cr solved for the target time and, for a hybrid (``balance``), x for the SOC
     balance; cost inf where either cannot be met. Returns an ``Evaluation``; without ``balance``
     x = 0 and (soc_end, recuperated) = (soc0, 0)."""
@@ -244,7 +246,7 @@ def fuel_at(veh, sec, length, p_va, q, target_t, soc0, balance, lim):
         return Evaluation(math.inf, ce.s_cr_m, 0.0, ce.time_s, soc0, 0.0, ce.simulations)
     if not balance:
         return Evaluation(ce.cost, ce.s_cr_m, 0.0, ce.time_s, soc0, 0.0, ce.simulations)
-    bs = balance_soc(veh, sec, length, p_va, ce.s_cr_m, q, soc0, lim)
+    bs = balance_soc(veh, sec, length, p_va, ce.s_cr_m, q, soc0, lim, soc_goal)
     n = ce.simulations + bs.simulations
     if bs.status != SEARCH_OK:
         return Evaluation(math.inf, ce.s_cr_m, bs.x, bs.time_s, bs.soc_end, bs.recuperated_j, n)
@@ -371,14 +373,14 @@ def path_crossing(veh, sec, length, q, target_t, lim, path):
 
 
 @jit
-def _plan_cost(veh, sec, length, c, q, soc0, balance, lim):
+def _plan_cost(veh, sec, length, c, q, soc0, balance, lim, soc_goal):
     """The ``Evaluation`` of a plan ``c`` (a ``Crossing``) that meets the time: its cost, with x for
     the SOC balance of a hybrid (``balance``); cost inf where the time or the balance fails."""
     if c.status != SEARCH_OK:
         return Evaluation(math.inf, c.s_cr_m, 0.0, c.time_s, soc0, 0.0, c.simulations)
     if not balance:
         return Evaluation(c.cost, c.s_cr_m, 0.0, c.time_s, soc0, 0.0, c.simulations)
-    bs = balance_soc(veh, sec, length, c.p_va, c.s_cr_m, q, soc0, lim)
+    bs = balance_soc(veh, sec, length, c.p_va, c.s_cr_m, q, soc0, lim, soc_goal)
     n = c.simulations + bs.simulations
     cost = bs.cost if bs.status == SEARCH_OK else math.inf
     return Evaluation(cost, c.s_cr_m, bs.x, bs.time_s, bs.soc_end, bs.recuperated_j, n)
@@ -409,7 +411,7 @@ def _s_bound(veh, sec, length, p, q, target_t, lim, slow_low):
 
 
 @jit
-def optimise_cruise_end(veh, sec, length, q, target_t, soc0, balance, lim):
+def optimise_cruise_end(veh, sec, length, q, target_t, soc0, balance, lim, soc_goal=-1.0):
     """The p_va search turned around, for where it cannot meet the time (``optimise_section``'s
     fallback): golden section on the cruise end s_cr for minimum cost, p_va in every evaluation by
     ``p_for_time``. On a descent steeper than the coasting equilibrium coasting holds v_d with the
@@ -436,9 +438,9 @@ def optimise_cruise_end(veh, sec, length, q, target_t, soc0, balance, lim):
     c = b - INV_PHI * (b - a)
     d = a + INV_PHI * (b - a)
     kc = p_for_time(veh, sec, length, c, q, target_t, lim)
-    ec = _plan_cost(veh, sec, length, kc, q, soc0, balance, lim)
+    ec = _plan_cost(veh, sec, length, kc, q, soc0, balance, lim, soc_goal)
     kd = p_for_time(veh, sec, length, d, q, target_t, lim)
-    ed = _plan_cost(veh, sec, length, kd, q, soc0, balance, lim)
+    ed = _plan_cost(veh, sec, length, kd, q, soc0, balance, lim, soc_goal)
     n += ec.simulations + ed.simulations
     it = 0
     while b - a > tol and it < lim.max_iter:
@@ -447,20 +449,20 @@ def optimise_cruise_end(veh, sec, length, q, target_t, soc0, balance, lim):
             b, d, ed, kd = d, c, ec, kc
             c = b - INV_PHI * (b - a)
             kc = p_for_time(veh, sec, length, c, q, target_t, lim)
-            ec = _plan_cost(veh, sec, length, kc, q, soc0, balance, lim)
+            ec = _plan_cost(veh, sec, length, kc, q, soc0, balance, lim, soc_goal)
             n += ec.simulations
         else:
             a, c, ec, kc = c, d, ed, kd
             d = a + INV_PHI * (b - a)
             kd = p_for_time(veh, sec, length, d, q, target_t, lim)
-            ed = _plan_cost(veh, sec, length, kd, q, soc0, balance, lim)
+            ed = _plan_cost(veh, sec, length, kd, q, soc0, balance, lim, soc_goal)
             n += ed.simulations
     k, best = kc, ec
     if ed.cost < best.cost:
         k, best = kd, ed
     for s_end in (a, b):
         ke = p_for_time(veh, sec, length, s_end, q, target_t, lim)
-        e = _plan_cost(veh, sec, length, ke, q, soc0, balance, lim)
+        e = _plan_cost(veh, sec, length, ke, q, soc0, balance, lim, soc_goal)
         n += e.simulations
         if e.cost < best.cost:
             k, best = ke, e
@@ -470,7 +472,7 @@ def optimise_cruise_end(veh, sec, length, q, target_t, soc0, balance, lim):
 
 
 @jit
-def optimise_section(veh, sec, length, q, target_t, soc0, balance, lim):
+def optimise_section(veh, sec, length, q, target_t, soc0, balance, lim, soc_goal=-1.0):
     """Fuel-optimal p_va by golden-section search (to a bracket of ``lim.p_tol``); in each evaluation
     s_cr by bisection for the time and, for a hybrid (``balance``), x for the SOC balance (paper
     eqs. 7 and 10). Returns a ``SearchResult``.
@@ -482,9 +484,9 @@ def optimise_section(veh, sec, length, q, target_t, soc0, balance, lim):
     a, b = pr.p_min, pr.p_max
     c = b - INV_PHI * (b - a)
     d = a + INV_PHI * (b - a)
-    ec = fuel_at(veh, sec, length, c, q, target_t, soc0, balance, lim)
+    ec = fuel_at(veh, sec, length, c, q, target_t, soc0, balance, lim, soc_goal)
     n += ec.simulations
-    ed = fuel_at(veh, sec, length, d, q, target_t, soc0, balance, lim)
+    ed = fuel_at(veh, sec, length, d, q, target_t, soc0, balance, lim, soc_goal)
     n += ed.simulations
     it = 0
     while b - a > lim.p_tol and it < lim.max_iter:
@@ -492,19 +494,19 @@ def optimise_section(veh, sec, length, q, target_t, soc0, balance, lim):
         if ec.cost <= ed.cost:
             b, d, ed = d, c, ec
             c = b - INV_PHI * (b - a)
-            ec = fuel_at(veh, sec, length, c, q, target_t, soc0, balance, lim)
+            ec = fuel_at(veh, sec, length, c, q, target_t, soc0, balance, lim, soc_goal)
             n += ec.simulations
         else:
             a, c, ec = c, d, ed
             d = a + INV_PHI * (b - a)
-            ed = fuel_at(veh, sec, length, d, q, target_t, soc0, balance, lim)
+            ed = fuel_at(veh, sec, length, d, q, target_t, soc0, balance, lim, soc_goal)
             n += ed.simulations
     # the bracket ends are evaluated too: the optimum may sit on a bound (e.g. p_max)
     p, best = c, ec
     if ed.cost < best.cost:
         p, best = d, ed
     for p_end in (a, b):
-        e = fuel_at(veh, sec, length, p_end, q, target_t, soc0, balance, lim)
+        e = fuel_at(veh, sec, length, p_end, q, target_t, soc0, balance, lim, soc_goal)
         n += e.simulations
         if e.cost < best.cost:
             p, best = p_end, e
@@ -513,13 +515,13 @@ def optimise_section(veh, sec, length, q, target_t, soc0, balance, lim):
                             best.recuperated_j, n, it)
     if balance and abs(best.time_s - target_t) <= lim.t_tol:
         # the time was met, the SOC balance failed
-        st = SEARCH_SOC_LOW if best.soc_end < soc0 else SEARCH_SOC_HIGH
+        st = SEARCH_SOC_LOW if best.soc_end < (soc0 if soc_goal < 0.0 else soc_goal) else SEARCH_SOC_HIGH
         return SearchResult(st, p, best.s_cr_m, best.x, best.time_s, best.cost, best.soc_end, best.recuperated_j,
                             n, it)
     # no candidate met the time (the search assumed time monotone in p_va and s_cr, or its p_va range
     # shrank below p_tol): bracket what is feasible instead -- the search along s_cr, then a crossing
     # on a path from the fastest to the slowest run, which exists for every target between them
-    rb = optimise_cruise_end(veh, sec, length, q, target_t, soc0, balance, lim)
+    rb = optimise_cruise_end(veh, sec, length, q, target_t, soc0, balance, lim, soc_goal)
     n += rb.simulations
     if rb.status == SEARCH_OK:
         return SearchResult(SEARCH_OK, rb.p_va, rb.s_cr_m, rb.x, rb.time_s, rb.cost, rb.soc_end, rb.recuperated_j,
@@ -532,12 +534,12 @@ def optimise_section(veh, sec, length, q, target_t, soc0, balance, lim):
             st = c.status
             break
         if c.status == SEARCH_OK:
-            e = _plan_cost(veh, sec, length, c, q, soc0, balance, lim)
+            e = _plan_cost(veh, sec, length, c, q, soc0, balance, lim, soc_goal)
             n += e.simulations
             if math.isfinite(e.cost):
                 return SearchResult(SEARCH_OK, c.p_va, e.s_cr_m, e.x, e.time_s, e.cost, e.soc_end, e.recuperated_j,
                                     n, it)
-            st = SEARCH_SOC_LOW if e.soc_end < soc0 else SEARCH_SOC_HIGH
+            st = SEARCH_SOC_LOW if e.soc_end < (soc0 if soc_goal < 0.0 else soc_goal) else SEARCH_SOC_HIGH
             return SearchResult(st, c.p_va, e.s_cr_m, e.x, e.time_s, e.cost, e.soc_end, e.recuperated_j, n, it)
     return SearchResult(st, p, best.s_cr_m, best.x, best.time_s, best.cost, best.soc_end, best.recuperated_j, n, it)
 
@@ -548,7 +550,7 @@ def _section_cost(r):
 
 
 @jit
-def optimise_braking(veh, sec, length, target_t, soc0, lim):
+def optimise_braking(veh, sec, length, target_t, soc0, lim, soc_goal=-1.0):
     """Hybrid 2 (paper eq. 11): golden-section search on the braking-force factor q (to a bracket of
     ``lim.q_tol``) around the Hybrid 1 problem (``optimise_section`` with p_va up to 1). q runs from
     the gentlest braking that still meets the time (``lim.p_floor`` its floor too) to 1.
@@ -582,8 +584,8 @@ def optimise_braking(veh, sec, length, target_t, soc0, lim):
     a, b = hi, 1.0
     c = b - INV_PHI * (b - a)
     d = a + INV_PHI * (b - a)
-    rc = optimise_section(veh, sec, length, c, target_t, soc0, True, inner)
-    rd = optimise_section(veh, sec, length, d, target_t, soc0, True, inner)
+    rc = optimise_section(veh, sec, length, c, target_t, soc0, True, inner, soc_goal)
+    rd = optimise_section(veh, sec, length, d, target_t, soc0, True, inner, soc_goal)
     n += rc.simulations + rd.simulations
     fc = _section_cost(rc)
     fd = _section_cost(rd)
@@ -593,17 +595,17 @@ def optimise_braking(veh, sec, length, target_t, soc0, lim):
         if fc <= fd:
             b, d, fd, rd = d, c, fc, rc
             c = b - INV_PHI * (b - a)
-            rc = optimise_section(veh, sec, length, c, target_t, soc0, True, inner)
+            rc = optimise_section(veh, sec, length, c, target_t, soc0, True, inner, soc_goal)
             n += rc.simulations
             fc = _section_cost(rc)
         else:
             a, c, fc, rc = c, d, fd, rd
             d = a + INV_PHI * (b - a)
-            rd = optimise_section(veh, sec, length, d, target_t, soc0, True, inner)
+            rd = optimise_section(veh, sec, length, d, target_t, soc0, True, inner, soc_goal)
             n += rd.simulations
             fd = _section_cost(rd)
     # q = 1 (full braking, Hybrid 1) is a candidate too: the search never does worse than it
-    r1 = optimise_section(veh, sec, length, 1.0, target_t, soc0, True, inner)
+    r1 = optimise_section(veh, sec, length, 1.0, target_t, soc0, True, inner, soc_goal)
     n += r1.simulations
     q_best, r, f_best = 1.0, r1, _section_cost(r1)
     if fc < f_best:

@@ -23,7 +23,7 @@ from ..kernels.section import NO_COAST, run
 from ..results import JourneyResult
 from .inputs import as_settings, section_label
 from .energy_management import balance_journey
-from .sections import battery_sections, fastest_rows, idle_fuel_rate_kg_s, search_rows, section_result
+from .sections import battery_sections, carry_deficits, fastest_rows, idle_fuel_rate_kg_s, search_rows, section_result
 
 
 def dwell_totals(vehicle, track):
@@ -163,7 +163,10 @@ def hybrid_settings(vehicle, soc_balance, journey):
     if not vehicle.hybrid_active:
         return {}
     out = {"strategy": vehicle.strategy, "soc_balance": soc_balance}
-    if journey is not None:
+    if journey is not None and "soc_deficits" in journey:
+        # carry_deficits' rule: (subsection, SOC at its start, SOC at its end) where it could not balance
+        out.update(soc_deficits=[list(d) for d in journey["soc_deficits"]])
+    elif journey is not None:
         out.update(journey_x=journey["x"], journey_simulations=journey["simulations"])
     return out
 
@@ -192,6 +195,12 @@ def optimised_sections(vehicle, track, targets, n_jobs, q, braking, settings, so
     items = list(zip(track.sections, targets))
     journey = balance_journey(vehicle, items, rows, settings) if soc_balance == "journey" else None
     hybrid = vehicle.hybrid_active
+    carried = None
+    if hybrid and soc_balance == "subsection" and any(r.status == SEARCH_SOC_LOW for r in rows):
+        carried = carry_deficits(vehicle.planning_vehicle(), list(track.sections), list(targets), rows, q, braking,
+                                 settings)
+        rows = carried.rows
+        journey = {"soc_deficits": carried.deficits}
     plans = []
     for i, ((sec, target), (_, st, p, s_cr, x, q_opt, t, f, sims)) in enumerate(zip(items, rows)):
         if st in (SEARCH_INFEASIBLE, SEARCH_EARLY, SEARCH_TIME_JUMP):
@@ -199,7 +208,8 @@ def optimised_sections(vehicle, track, targets, n_jobs, q, braking, settings, so
         if st == SEARCH_SOC_LOW:
             raise InfeasibleError(
                 f"{section_label(sec)}: the battery cannot be balanced -- even charging with x = -1 ends "
-                "below the starting SOC (battery.capacity_wh, its limits or the SOC window are too small)")
+                "below the starting SOC (battery.capacity_wh, its limits or the SOC window are too small; "
+                'soc_balance="subsection" carries such a deficit to the next subsections)')
         if st == SEARCH_SOC_HIGH:
             raise InfeasibleError(
                 f"{section_label(sec)}: the battery cannot be balanced -- even pure M/G drive (x = 1) ends "
@@ -207,7 +217,9 @@ def optimised_sections(vehicle, track, targets, n_jobs, q, braking, settings, so
         if st != SEARCH_OK:
             raise SimulationError(f"{section_label(sec)}: the search failed (status {st})")
         soc0 = None
-        if journey is not None:
+        if carried is not None:
+            soc0 = carried.soc_starts[i]
+        elif journey is not None:
             x, soc0 = journey["x"], journey["soc_starts"][i]
         if not hybrid:
             x = 0.0  # Hybrid 2's search balances a battery that is not there (its x is a placeholder)

@@ -12,6 +12,8 @@ from ..kernels.params import HybridParams
 from ..kernels.powertrain import mg_for_battery
 from ..kernels.codes import (
     OK,
+    SEARCH_OK,
+    SEARCH_SOC_LOW,
     STALL,
     STATUS_NAMES,
     STEP_CAP,
@@ -166,23 +168,65 @@ class SectionPlan(NamedTuple):
     simulations: int
 
 
-def optimise_chunk(vehicle, sections, targets, q, braking, settings):
-    """Worker: optimise some subsections. Returns a :class:`SectionPlan` per subsection."""
+def optimise_chunk(vehicle, sections, targets, q, braking, settings, soc0=None, soc_goal=None):
+    """Worker: optimise some subsections. Returns a :class:`SectionPlan` per subsection.
+
+    A hybrid starts each at ``soc0`` (default ``battery.soc_start``) and balances it to ``soc_goal``
+    (default: its start)."""
     veh = pack_vehicle(vehicle)
     hybrid = vehicle.hybrid_active
-    soc0 = vehicle.battery.soc_start if hybrid else 0.5
+    if soc0 is None:
+        soc0 = vehicle.battery.soc_start if hybrid else 0.5
+    goal = -1.0 if soc_goal is None else float(soc_goal)
     out = []
     for sec, target in zip(sections, targets):
         psec, lim = pack_section(sec), pack_limits(settings, max_steps_for(sec))
         if braking:
-            r = optimise_braking(veh, psec, sec.length_m, target, soc0, lim)
+            r = optimise_braking(veh, psec, sec.length_m, target, soc0, lim, goal)
             q_opt = r.q
         else:
-            r = optimise_section(veh, psec, sec.length_m, q, target, soc0, hybrid, lim)
+            r = optimise_section(veh, psec, sec.length_m, q, target, soc0, hybrid, lim, goal)
             q_opt = q
         out.append(SectionPlan(sec.index, int(r.status), float(r.p_va), float(r.s_cr_m), float(r.x), float(q_opt),
                                float(r.time_s), float(r.cost), int(r.simulations)))
     return out
+
+
+class Carried(NamedTuple):
+    """:func:`carry_deficits`: the plans, the SOC each subsection starts at and the deficits."""
+
+    rows: list  # SectionPlan per subsection
+    soc_starts: list
+    deficits: list  # (subsection index, SOC at its start, SOC at its end) where it could not balance
+
+
+def carry_deficits(vehicle, sections, targets, rows, q, braking, settings):
+    """The rule for a hybrid whose battery cannot be balanced on a subsection (``soc_balance=
+    "subsection"``; a long climb, where even the most charging, x = -1, ends below the start).
+
+    That subsection runs at x = -1 (its running time met, the plan of the search's last candidate)
+    and ends with a deficit; the SOC is carried, and each following subsection, in journey order,
+    starts at the SOC the previous one left and balances back to ``battery.soc_start`` where it can
+    (the deficit is recovered, e.g. on the descents of the way back), else runs at x = -1 in turn.
+    Subsections that balance on their own keep their plans. The deficits are listed per subsection;
+    the journey balances if a later subsection recovers them. Returns a :class:`Carried`."""
+    veh = pack_vehicle(vehicle)
+    start = vehicle.battery.soc_start
+    soc = start
+    out, soc_starts, deficits = [], [], []
+    for sec, target, row in zip(sections, targets, rows):
+        if soc != start:
+            row = optimise_chunk(vehicle, [sec], [target], q, braking, settings, soc0=soc, soc_goal=start)[0]
+        soc_starts.append(soc)
+        if row.status == SEARCH_SOC_LOW:
+            r = run(veh, pack_section(sec), sec.length_m, row.p_va, row.s_cr_m, row.q, -1.0, soc, max_steps_for(sec))
+            deficits.append((sec.index, soc, float(r.soc_end)))
+            row = row._replace(status=SEARCH_OK, x=-1.0, cost=float(r.cost))
+            soc = float(r.soc_end)
+        elif row.status == SEARCH_OK:
+            soc = start
+        out.append(row)
+    return Carried(out, soc_starts, deficits)
 
 
 def run_parallel(fn, items, n_jobs, *args):
