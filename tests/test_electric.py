@@ -145,11 +145,14 @@ def test_electric_brake_never_above_its_caps_per_step():
 
 def test_braking_power_cap_without_friction_brake():
     """Benchmark case: all braking electric within a power cap. The planner brakes at the
-    deceleration the cap gives at v_max, so on a level line every braking step is electric."""
-    veh = EV_WEAK_BRAKE
+    deceleration the cap gives at the highest speed it runs (v_max or the line's highest limit), so
+    on a level line every braking step is electric."""
+    top = max(sec.max_limit_m_s for sec in BENCH.sections)
+    veh = EV_WEAK_BRAKE.on_line(top)
     b = veh.planner_brake_decel_m_s2
+    v_top = min(veh.speed_max_m_s, top)
     assert b == pytest.approx(min(veh.brake_decel_m_s2, min(veh.regen_force_max_n, veh.regen_power_max_w
-                                                                / veh.speed_max_m_s) / (veh.rot_factor * veh.mass_kg)))
+                                                                / v_top) / (veh.rot_factor * veh.mass_kg)))
     assert b < veh.brake_decel_m_s2
     res = fastrail.optimise(veh, BENCH, reserve=0.1, n_jobs=1)
     s = res.sections[0]
@@ -313,8 +316,12 @@ def test_start_and_end_speeds_checked(changes, match):
 
 
 def test_friction_free_braking_needs_a_usable_electric_brake():
-    with pytest.raises(FastrailError, match="friction_brake = false"):
-        electric_vehicle(friction_brake=False, regen_power_max_w=1e3)
+    with pytest.raises(FastrailError, match="friction_brake = false: the electric brake force cap"):
+        electric_vehicle(friction_brake=False, regen_force_max_n=1e3)
+    # the power cap is judged at the speeds the vehicle runs: the line's highest limit (issue 18)
+    weak = electric_vehicle(friction_brake=False, regen_power_max_w=1e3)
+    with pytest.raises(FastrailError, match=r"friction_brake = false: the electric brake gives only .* m/s \("):
+        fastrail.optimise(weak, BENCH, n_jobs=1)
 
 
 def test_builtin_electric_vehicles_load():

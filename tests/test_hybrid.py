@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import fastrail
-from fastrail import FastrailError, InfeasibleError
+from fastrail import FastrailError
 from fastrail.vehicles.components import Battery, MotorGenerator
 from fastrail.vehicles.hybrid import HybridVehicle
 from fastrail.kernels.section import run
@@ -177,15 +177,17 @@ def test_bad_hybrid_input(hybrid, maintalbahn):
         fastrail.optimise(fastrail.load_vehicle("vt642"), maintalbahn, optimise_braking=True)
 
 
-def test_a_battery_too_small_to_balance_is_named(hybrid, graded_line):
+def test_where_pure_mg_drive_still_charges_the_hybrid_recuperates_less(hybrid, graded_line):
+    """Issue 18: a battery so small that even pure M/G drive (x = 1) ends above the start, and a long
+    descent that fills the battery more than the next climb can spend within the subsection, were
+    refused ("cannot be balanced"); x in (1, 2] recuperates only the share 2 - x and balances them."""
     from conftest import line
 
     tiny = hybrid.replace(battery=dataclasses.replace(hybrid.battery, capacity_wh=150.0))
-    with pytest.raises(InfeasibleError, match=r"subsection 0 .*battery cannot be balanced.*ends above"):
-        fastrail.optimise(tiny, line(4000.0, 100.0), n_jobs=1)
-    # a long descent fills the battery more than the next climb can spend within the subsection
-    with pytest.raises(InfeasibleError, match=r"subsection 2 .*battery cannot be balanced"):
-        fastrail.optimise(hybrid, graded_line, reserve=0.15, n_jobs=1)
+    tol = fastrail.SearchSettings().soc_tol
+    for vehicle, track, reserve, index in ((tiny, line(4000.0, 100.0), 0.1, 0), (hybrid, graded_line, 0.15, 2)):
+        s = fastrail.optimise(vehicle, track, reserve=reserve, n_jobs=1).sections[index]
+        assert 1.0 < s.x <= 2.0 and abs(s.soc_end - s.soc_start) <= tol
 
 
 def test_hybrid_toml_round_trip(tmp_path, hybrid):

@@ -30,7 +30,6 @@ from fastrail.kernels.codes import (
     SEARCH_EARLY,
     SEARCH_INFEASIBLE,
     SEARCH_OK,
-    SEARCH_SOC_HIGH,
     STALL,
     STEP_CAP,
 )
@@ -410,6 +409,16 @@ def test_hybrid_maintalbahn(index, x, p_va, soc0):
     assert set(np.unique(record["mode"])) <= {1, 2, 3, 4, 5, 6} and 6 in record["mode"]
 
 
+@pytest.mark.parametrize("index, x, p_va", [(3, 1.4, 1.0), (10, 2.0, 0.8), (18, 1.05, 0.6)])
+def test_hybrid_recuperation_cap_agrees(index, x, p_va):
+    """x in (1, 2]: drive as at x = 1, recuperate the share 2 - x (the SOC balance on a descent)."""
+    totals, record = assert_twin_matches(HYBRID, MAINTALBAHN.sections[index], p_va, NO_COAST, x=x, soc0=SOC_START)
+    full, _ = assert_twin_matches(HYBRID, MAINTALBAHN.sections[index], p_va, NO_COAST, x=1.0, soc0=SOC_START)
+    assert totals.status == OK and totals.time_s == full.time_s  # the trajectory never depends on x
+    assert full.recuperated_j > 0.0 and totals.recuperated_j < full.recuperated_j
+    assert totals.soc_end < full.soc_end
+
+
 @pytest.mark.parametrize("index, x, p_va", [(1, -1.0, 1.0), (5, -0.6, 0.7), (9, -0.25, 0.5), (20, -0.85, 0.9)])
 def test_hybrid_maintalbahn_charging(index, x, p_va):
     totals, record = assert_twin_matches(LOSSLESS_C1, MAINTALBAHN.sections[index], p_va, NO_COAST, x=x, soc0=0.5)
@@ -651,8 +660,8 @@ def test_optimise_section(vehicle, index, factor):
 
 @pytest.mark.parametrize("vehicle, index, p_va, s_cr_share, soc0, status", [
     (LOSSLESS_C1, 0, 1.0, None, SOC_START, SEARCH_OK), (LOSSLESS_C1, 12, 0.7, None, 0.5, SEARCH_OK),
-    (LOSSLESS_C1, 6, 0.8, None, SOC_MIN, SEARCH_SOC_HIGH), (NEUTRAL_HYBRID, 2, 0.8, 0.5, SOC_START, SEARCH_OK),
-], ids=["s0", "s12", "soc-high", "coasting"])
+    (NEUTRAL_HYBRID, 2, 0.8, 0.5, SOC_START, SEARCH_OK),
+], ids=["s0", "s12", "coasting"])  # "soc-high" went with issue 18: the kernel balances it with x in (1, 2]
 def test_balance_soc(vehicle, index, p_va, s_cr_share, soc0, status):
     section = MAINTALBAHN.sections[index]
     s_cr = NO_COAST if s_cr_share is None else s_cr_share * section.length_m
