@@ -47,7 +47,8 @@ def evaluate_section(vehicle, track, index, p_va, target_time_s=None, x=0.0, q=1
     target_time_s : float, optional
         Running time to meet by the cruise end s_cr [s]; None: no coasting.
     x : float
-        Boosting factor of eq. (9) in [-1, 1], hybrid only [-].
+        Boosting factor of eq. (9) in [-1, 1], hybrid only; in (1, 2] the M/G drives as at x = 1 and
+        recuperates only the share 2 - x (the SOC balance on a long descent) [-].
     q : float
         Braking-force factor in (0, 1]: F_b = q F_b,max [-].
     settings : SearchSettings, optional

@@ -117,7 +117,7 @@ def check_p_va(p_va):
     return val.number("p_va", p_va, 0.0, 1.0, lo_open=True)
 
 def check_x_q(vehicle, x, q):
-    x = val.number("x", x, -1.0, 1.0)
+    x = val.number("x", x, -1.0, 2.0)  # (1, 2]: as x = 1, recuperating the share 2 - x
     q = val.number("q", q, 0.0, 1.0, lo_open=True)
     if x != 0.0 and not vehicle.hybrid_active:
         raise FastrailError(f"x = {x:g}: the boosting factor needs a hybrid vehicle; {vehicle.name} has no "

@@ -85,5 +85,11 @@ class VehicleKind:
 
     def on_line(self, top_speed_m_s):
         """The vehicle as it runs on a line whose highest speed limit is ``top_speed_m_s`` [m/s] (an
-        all-electric brake is judged at the speeds it will run); most kinds are unchanged."""
+        all-electric brake is judged at the speeds it will run); most kinds are unchanged.
+
+        Parameters
+        ----------
+        top_speed_m_s : float
+            The line's highest speed limit [m/s].
+        """
         return self

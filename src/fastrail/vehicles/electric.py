@@ -174,7 +174,13 @@ class ElectricVehicle(VehicleKind):
 
     def on_line(self, top_speed_m_s):
         """The vehicle as it runs on a line whose highest limit is ``top_speed_m_s`` [m/s]: only an
-        all-electric brake (``friction_brake=False``) is judged there; otherwise the vehicle itself."""
+        all-electric brake (``friction_brake=False``) is judged there; otherwise the vehicle itself.
+
+        Parameters
+        ----------
+        top_speed_m_s : float
+            The line's highest speed limit [m/s].
+        """
         if self.friction_brake or self.line_speed_max_m_s == top_speed_m_s:
             return self
         return self.replace(line_speed_max_m_s=float(top_speed_m_s))
@@ -379,7 +385,13 @@ class BatteryElectricVehicle(VehicleKind):
         return self.as_electric()
 
     def on_line(self, top_speed_m_s):
-        """The vehicle on a line whose highest limit is ``top_speed_m_s`` (its traction's :meth:`ElectricVehicle.on_line`)."""
+        """The vehicle on a line whose highest limit is ``top_speed_m_s`` (its traction's :meth:`ElectricVehicle.on_line`).
+
+        Parameters
+        ----------
+        top_speed_m_s : float
+            The line's highest speed limit [m/s].
+        """
         traction = self.traction.on_line(top_speed_m_s)
         return self if traction is self.traction else self.replace(traction=traction)
     n_units = 1
