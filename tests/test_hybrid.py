@@ -169,8 +169,8 @@ def test_bad_hybrid_input(hybrid, maintalbahn):
         dataclasses.replace(mg, clutch_mg_efficiency=0.0)
     with pytest.raises(FastrailError, match=r"aux_electric_share = 1.5 is outside"):
         hybrid.replace(aux_electric_share=1.5)
-    with pytest.raises(FastrailError, match=r"x = 1.5 is outside the allowed range \[-1, 1\]"):
-        fastrail.evaluate_section(hybrid, maintalbahn, 0, 0.5, x=1.5)
+    with pytest.raises(FastrailError, match=r"x = 2.5 is outside the allowed range \[-1, 2\]"):
+        fastrail.evaluate_section(hybrid, maintalbahn, 0, 0.5, x=2.5)  # (1, 2]: the recuperation cap
     with pytest.raises(FastrailError, match=r"q = 1.5 is outside the allowed range \(0, 1\]"):
         fastrail.evaluate_section(hybrid, maintalbahn, 0, 0.5, q=1.5)
     with pytest.raises(FastrailError, match="optimise_braking needs a hybrid"):

@@ -1,5 +1,12 @@
 """Compiled searches of one subsection: s_cr by bisection, p_va by golden section (paper eq. 7).
 
+Where that search meets the time with no candidate (it assumes time monotone in p_va and s_cr, and
+on a descent steeper than the coasting equilibrium s_cr has no authority, so its p_va range is a
+point) ``optimise_section`` brackets what is feasible instead: ``optimise_cruise_end`` (golden
+section on s_cr, p_va solved for the time by ``p_for_time``), then ``path_crossing`` (a bisection
+along a path from the fastest run to the slowest, which crosses every target in between). The
+results of the paper's search are kept wherever it succeeds.
+
 They never raise: each returns a named record (``kernels.params``: ``CruiseEnd``, ``PRange``,
 ``Balance``, ``Evaluation``, ``SearchResult``, ``BrakingResult``) with a status code of
 ``fastrail.kernels.codes`` that the Python layer turns into a message. Tolerances and caps come in one
@@ -475,7 +482,9 @@ def optimise_cruise_end(veh, sec, length, q, target_t, soc0, balance, lim, soc_g
 def optimise_section(veh, sec, length, q, target_t, soc0, balance, lim, soc_goal=-1.0):
     """Fuel-optimal p_va by golden-section search (to a bracket of ``lim.p_tol``); in each evaluation
     s_cr by bisection for the time and, for a hybrid (``balance``), x for the SOC balance (paper
-    eqs. 7 and 10). Returns a ``SearchResult``.
+    eqs. 7 and 10; to ``soc_goal`` if >= 0). Where no candidate meets the time, the fallbacks of the
+    module docstring: every target between the time-optimal time and the slowest run (p_floor,
+    coasting at once) is met. Returns a ``SearchResult``.
     """
     pr = feasible_p_range(veh, sec, length, q, target_t, lim)
     n = pr.simulations
