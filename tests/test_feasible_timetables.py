@@ -242,3 +242,16 @@ def test_a_hybrid_balances_on_a_long_descent_and_carries_a_climb():
                              gradients=[(500, 7500, -0.03)], return_journey=False)
     (s,) = fastrail.optimise(HYBRID, descent, reserve=0.1, n_jobs=1).sections
     assert s.x > 1.0 and abs(s.soc_end - s.soc_start) <= S.soc_tol
+
+
+@pytest.mark.xfail(strict=True, reason="remaining (issue 18): the step's time jumps in s_cr where the braking curve "
+                   "meets a climb steeper than b's deceleration (found by the long profile)")
+def test_a_weak_all_electric_brake_on_a_short_climb():
+    """b = 0.119 m/s^2 (the electric brake's 300 kW at 110 km/h) on a 1.53 % climb: braking along the
+    curve pulls (a = -b, gentler than the gradient), coasting from a cruise end just before the
+    braking point falls below the curve and meets it only on the level, ~2 s later. At p_floor the
+    time jumps from 103.39 s to 105.51 s as s_cr passes 295 m, so 103.42 s is refused."""
+    vehicle = electric(False, 76_331, 50_000, 300_000)
+    track = fastrail.Track(stations_m=[0, 400], speed_limits=[(0, 400, 110 * KMH)], gradients=[(0, 348, 0.0153)],
+                           dwell_s=10.0, return_journey=False)
+    check_journey(vehicle, track, 0.196)
