@@ -32,7 +32,6 @@ from fastrail.kernels.codes import (
     SEARCH_EARLY,
     SEARCH_INFEASIBLE,
     SEARCH_OK,
-    SEARCH_SOC_HIGH,
     SEARCH_SOC_LOW,
 )
 from fastrail.kernels.pack import max_steps_for, pack_limits, pack_section, pack_vehicle
@@ -356,21 +355,29 @@ def test_balance_soc_is_the_root(where, p_va, share, soc0):
 
 
 @pytest.mark.parametrize("where, p_va, soc0, status, x_end", [
-    (6, 0.8, SOC_MIN, SEARCH_SOC_HIGH, 1.0), (6, 0.8, SOC_MAX, SEARCH_SOC_LOW, -1.0),
+    (6, 0.8, SOC_MIN, SEARCH_OK, None), (6, 0.8, SOC_MAX, SEARCH_SOC_LOW, -1.0),
     (0, 1.0, SOC_MAX, SEARCH_SOC_LOW, -1.0),
 ])
-def test_balance_soc_cannot_balance(where, p_va, soc0, status, x_end):
-    """At the SOC floor recuperation alone lifts the SOC (no x brings it back: SOC_HIGH); at the
-    ceiling the electrical auxiliaries lower it, and no charging restores it (SOC_LOW). The scan
-    over x says the same: every x misses the balance by more than soc_tol on the one side."""
+def test_balance_soc_beyond_the_split(where, p_va, soc0, status, x_end):
+    """At the SOC floor recuperation alone lifts the SOC: no split x in [-1, 1] brings it back, and
+    x in (1, 2] recuperates only the share 2 - x (the friction brake takes the rest), which balances it
+    (issue 18). At the ceiling the electrical auxiliaries lower it, and no charging restores it
+    (SOC_LOW). The scan over x says the same: every x in [-1, 1] misses the balance on the one side."""
     c = case("hybrid", where, soc0)
     excess = np.array([c.run(p_va, NO_COAST, 1.0, x).soc_end - soc0 for x in np.linspace(-1.0, 1.0, 21)])
-    if status == SEARCH_SOC_HIGH:
+    b = balance_soc(c.veh, c.sec, c.length, p_va, NO_COAST, 1.0, soc0, c.lim)
+    if status == SEARCH_OK:
         assert (excess > S.soc_tol).all()
+        assert b.status == SEARCH_OK and 1.0 < b.x <= 2.0 and abs(b.soc_end - soc0) <= S.soc_tol
+        # SOC_end falls (weakly) as x grows in (1, 2], so the balanced x form one interval: brentq's
+        # root lies in it, and the search's x is in it too (SOC_end may be flat there: no slope test)
+        scan = [c.run(p_va, NO_COAST, 1.0, x).soc_end for x in np.linspace(1.0, 2.0, 41)]
+        assert all(a >= b_ - 1e-12 for a, b_ in zip(scan, scan[1:]))
+        root = brentq(lambda x: c.run(p_va, NO_COAST, 1.0, x).soc_end - soc0, 1.0, 2.0, xtol=1e-12)
+        assert abs(c.run(p_va, NO_COAST, 1.0, root).soc_end - soc0) <= S.soc_tol
     else:
         assert (excess < -S.soc_tol).all()
-    b = balance_soc(c.veh, c.sec, c.length, p_va, NO_COAST, 1.0, soc0, c.lim)
-    assert (b.status, b.x) == (status, x_end)
+        assert (b.status, b.x) == (status, x_end)
 
 
 # ---------------------------------------------------------------------------------------------

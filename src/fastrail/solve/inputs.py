@@ -117,16 +117,26 @@ def check_p_va(p_va):
     return val.number("p_va", p_va, 0.0, 1.0, lo_open=True)
 
 def check_x_q(vehicle, x, q):
-    x = val.number("x", x, -1.0, 1.0)
+    x = val.number("x", x, -1.0, 2.0)  # (1, 2]: as x = 1, recuperating the share 2 - x
     q = val.number("q", q, 0.0, 1.0, lo_open=True)
     if x != 0.0 and not vehicle.hybrid_active:
         raise FastrailError(f"x = {x:g}: the boosting factor needs a hybrid vehicle; {vehicle.name} has no "
                             "motor/generator (allowed: x = 0)")
     return x, q
 
+def on_line(vehicle, track):
+    """The vehicle as it runs on ``track`` (:meth:`VehicleKind.on_line` at the line's highest limit:
+    an all-electric brake is judged at the speeds it will run, not at the vehicle's top speed)."""
+    top = max(sec.max_limit_m_s for sec in track.sections)
+    return vehicle.on_line(top)
+
+
 def validate_journey(vehicle, track):
+    """The vehicle on ``track`` (:func:`on_line`), once every subsection is checked climbable."""
+    vehicle = on_line(vehicle, track)
     for sec in track.sections:
         check_climbable(vehicle, sec)
+    return vehicle
 
 def allocation_name(allocation, windows):
     if allocation not in ("uniform", "optimal"):

@@ -11,17 +11,19 @@ from .. import validation as val
 from ..errors import FastrailError, InfeasibleError, SimulationError
 from ..kernels.codes import (
     OK,
+    SEARCH_EARLY,
     SEARCH_INFEASIBLE,
     SEARCH_OK,
     SEARCH_SOC_HIGH,
     SEARCH_SOC_LOW,
+    SEARCH_TIME_JUMP,
 )
 from ..kernels.pack import max_steps_for, pack_section, pack_vehicle
 from ..kernels.section import NO_COAST, run
 from ..results import JourneyResult
 from .inputs import as_settings, section_label
 from .energy_management import balance_journey
-from .sections import battery_sections, fastest_rows, idle_fuel_rate_kg_s, search_rows, section_result
+from .sections import battery_sections, carry_deficits, fastest_rows, idle_fuel_rate_kg_s, search_rows, section_result
 
 
 def dwell_totals(vehicle, track):
@@ -100,6 +102,22 @@ def time_range_text(vehicle, section, q, settings):
     return f"feasible range [{lo}, {hi}] s"
 
 
+def infeasible_time_text(vehicle, section, target, status, q=1.0, settings=None):
+    """Why a subsection's running time ``target`` cannot be met (a search ``status``), with the feasible
+    range of running times (:func:`time_range_text`)."""
+    rng = time_range_text(vehicle, section, q, settings)
+    if status == SEARCH_INFEASIBLE:
+        why = "it is below the minimum (time-optimal) running time of this vehicle"
+        if vehicle.hybrid_active:
+            why += " (a hybrid runs its diesel's running times; its own extra mass makes it slower)"
+    elif status == SEARCH_EARLY:
+        why = (f"it is above the slowest run the searches reach (desired speed p_floor = "
+               f"{as_settings(settings).p_floor:g} of the top speed, coasting from the end of the acceleration)")
+    else:
+        why = "the running time jumps across it (no desired speed and cruise end meets it to time_tol_s)"
+    return f"{section_label(section)}: running time {target:.2f} s cannot be met: {why}; {rng}"
+
+
 def running_time_targets(vehicle, track, reserve=0.10, q=1.0, running_times_s=None, settings=None):
     """The running time of every subsection for :func:`optimise` [s]: the time-optimal time x
     (1 + ``reserve``) -- the diesel's for a hybrid, as in the paper -- at most the subsection's
@@ -145,7 +163,10 @@ def hybrid_settings(vehicle, soc_balance, journey):
     if not vehicle.hybrid_active:
         return {}
     out = {"strategy": vehicle.strategy, "soc_balance": soc_balance}
-    if journey is not None:
+    if journey is not None and "soc_deficits" in journey:
+        # carry_deficits' rule: (subsection, SOC at its start, SOC at its end) where it could not balance
+        out.update(soc_deficits=[list(d) for d in journey["soc_deficits"]])
+    elif journey is not None:
         out.update(journey_x=journey["x"], journey_simulations=journey["simulations"])
     return out
 
@@ -174,15 +195,21 @@ def optimised_sections(vehicle, track, targets, n_jobs, q, braking, settings, so
     items = list(zip(track.sections, targets))
     journey = balance_journey(vehicle, items, rows, settings) if soc_balance == "journey" else None
     hybrid = vehicle.hybrid_active
+    carried = None
+    if hybrid and soc_balance == "subsection" and any(r.status == SEARCH_SOC_LOW for r in rows):
+        carried = carry_deficits(vehicle.planning_vehicle(), list(track.sections), list(targets), rows, q, braking,
+                                 settings)
+        rows = carried.rows
+        journey = {"soc_deficits": carried.deficits}
     plans = []
     for i, ((sec, target), (_, st, p, s_cr, x, q_opt, t, f, sims)) in enumerate(zip(items, rows)):
-        if st == SEARCH_INFEASIBLE:
-            raise InfeasibleError(f"{section_label(sec)}: running time {target:.2f} s cannot be met: "
-                                  f"{time_range_text(vehicle, sec, q, settings)}")
+        if st in (SEARCH_INFEASIBLE, SEARCH_EARLY, SEARCH_TIME_JUMP):
+            raise InfeasibleError(infeasible_time_text(vehicle, sec, target, st, q, settings))
         if st == SEARCH_SOC_LOW:
             raise InfeasibleError(
                 f"{section_label(sec)}: the battery cannot be balanced -- even charging with x = -1 ends "
-                "below the starting SOC (battery.capacity_wh, its limits or the SOC window are too small)")
+                "below the starting SOC (battery.capacity_wh, its limits or the SOC window are too small; "
+                'soc_balance="subsection" carries such a deficit to the next subsections)')
         if st == SEARCH_SOC_HIGH:
             raise InfeasibleError(
                 f"{section_label(sec)}: the battery cannot be balanced -- even pure M/G drive (x = 1) ends "
@@ -190,7 +217,9 @@ def optimised_sections(vehicle, track, targets, n_jobs, q, braking, settings, so
         if st != SEARCH_OK:
             raise SimulationError(f"{section_label(sec)}: the search failed (status {st})")
         soc0 = None
-        if journey is not None:
+        if carried is not None:
+            soc0 = carried.soc_starts[i]
+        elif journey is not None:
             x, soc0 = journey["x"], journey["soc_starts"][i]
         if not hybrid:
             x = 0.0  # Hybrid 2's search balances a battery that is not there (its x is a placeholder)
