@@ -63,7 +63,10 @@ c0 = time.process_time()
 t0 = time.perf_counter()
 import fastrail
 from fastrail.kernels.section import NO_COAST, run, simulate
-from fastrail.kernels.pack import max_steps_for, pack_section, pack_vehicle
+try:
+    from fastrail.kernels.pack import max_steps_for, pack_section, pack_vehicle
+except ImportError:  # checkouts before the package layout
+    from fastrail.packing import max_steps_for, pack_section, pack_vehicle
 t1 = time.perf_counter()
 track = fastrail.load_track("maintalbahn")
 fastrail.time_optimal(fastrail.load_vehicle("vt642"), track)

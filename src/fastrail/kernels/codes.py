@@ -37,3 +37,6 @@ SEARCH_SOC_LOW = 4  # even the most charging (x = -1) leaves the battery below i
 SEARCH_SOC_HIGH = 5  # even pure M/G drive (x = 1) leaves the battery above its starting SOC
 SEARCH_SOC_JUMP = 6  # the final SOC jumps across the starting SOC: no x balances it to soc_tol
 SEARCH_TIME_JUMP = 7  # the running time jumps across the target: no (p_va, s_cr) the searches reach meets it
+# internal: the paper's search found no candidate that meets the time; the fallbacks take over
+# (kernels.search.optimise_section_fallback); never returned by optimise_section
+SEARCH_NO_CANDIDATE = 8

@@ -26,6 +26,7 @@ from .codes import (
     SEARCH_SOC_HIGH,
     SEARCH_SOC_JUMP,
     SEARCH_SOC_LOW,
+    SEARCH_NO_CANDIDATE,
     SEARCH_TIME_JUMP,
 )
 from .params import Balance, BrakingResult, CruiseEnd, Crossing, Evaluation, PRange, SearchLimits, SearchResult
@@ -485,7 +486,20 @@ def optimise_section(veh, sec, length, q, target_t, soc0, balance, lim, soc_goal
     eqs. 7 and 10; to ``soc_goal`` if >= 0). Where no candidate meets the time, the fallbacks of the
     module docstring: every target between the time-optimal time and the slowest run (p_floor,
     coasting at once) is met. Returns a ``SearchResult``.
+
+    The two halves are kernels of their own so that a caller in Python compiles the fallbacks only
+    when a line needs them (``solve.sections.optimise_chunk``): they are most of a cold compile.
     """
+    r = optimise_section_paper(veh, sec, length, q, target_t, soc0, balance, lim, soc_goal)
+    if r.status != SEARCH_NO_CANDIDATE:
+        return r
+    return optimise_section_fallback(veh, sec, length, q, target_t, soc0, balance, lim, soc_goal, r)
+
+
+@jit
+def optimise_section_paper(veh, sec, length, q, target_t, soc0, balance, lim, soc_goal=-1.0):
+    """The paper's search of :func:`optimise_section` alone; ``SEARCH_NO_CANDIDATE`` where none of its
+    candidates meets the time (the best candidate in the record: the fallbacks start from it)."""
     pr = feasible_p_range(veh, sec, length, q, target_t, lim)
     n = pr.simulations
     if pr.status != SEARCH_OK:
@@ -527,6 +541,15 @@ def optimise_section(veh, sec, length, q, target_t, soc0, balance, lim, soc_goal
         st = SEARCH_SOC_LOW if best.soc_end < (soc0 if soc_goal < 0.0 else soc_goal) else SEARCH_SOC_HIGH
         return SearchResult(st, p, best.s_cr_m, best.x, best.time_s, best.cost, best.soc_end, best.recuperated_j,
                             n, it)
+    return SearchResult(SEARCH_NO_CANDIDATE, p, best.s_cr_m, best.x, best.time_s, best.cost, best.soc_end,
+                        best.recuperated_j, n, it)
+
+
+@jit
+def optimise_section_fallback(veh, sec, length, q, target_t, soc0, balance, lim, soc_goal, prior):
+    """The fallbacks of :func:`optimise_section` after the paper's search (``prior``, status
+    ``SEARCH_NO_CANDIDATE``) met the time with no candidate."""
+    n, it, p = prior.simulations, prior.iterations, prior.p_va
     # no candidate met the time (the search assumed time monotone in p_va and s_cr, or its p_va range
     # shrank below p_tol): bracket what is feasible instead -- the search along s_cr, then a crossing
     # on a path from the fastest to the slowest run, which exists for every target between them
@@ -550,7 +573,8 @@ def optimise_section(veh, sec, length, q, target_t, soc0, balance, lim, soc_goal
                                     n, it)
             st = SEARCH_SOC_LOW if e.soc_end < (soc0 if soc_goal < 0.0 else soc_goal) else SEARCH_SOC_HIGH
             return SearchResult(st, c.p_va, e.s_cr_m, e.x, e.time_s, e.cost, e.soc_end, e.recuperated_j, n, it)
-    return SearchResult(st, p, best.s_cr_m, best.x, best.time_s, best.cost, best.soc_end, best.recuperated_j, n, it)
+    return SearchResult(st, p, prior.s_cr_m, prior.x, prior.time_s, prior.cost, prior.soc_end, prior.recuperated_j,
+                        n, it)
 
 
 @jit_inline

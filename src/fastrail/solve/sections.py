@@ -13,6 +13,7 @@ from ..kernels.params import HybridParams
 from ..kernels.powertrain import mg_for_battery
 from ..kernels.codes import (
     OK,
+    SEARCH_NO_CANDIDATE,
     SEARCH_OK,
     SEARCH_SOC_LOW,
     STALL,
@@ -20,7 +21,7 @@ from ..kernels.codes import (
     STEP_CAP,
 )
 from ..kernels.pack import max_steps_for, pack_limits, pack_section, pack_vehicle
-from ..kernels.search import optimise_braking, optimise_section
+from ..kernels.search import optimise_braking, optimise_section_fallback, optimise_section_paper
 from ..kernels.section import NO_COAST, run, simulate
 from ..results import SectionResult, Trajectory
 from ..vehicles import electric as el
@@ -202,7 +203,11 @@ def optimise_chunk(vehicle, sections, targets, q, braking, settings, soc0=None, 
             r = optimise_braking(veh, psec, sec.length_m, target, soc0, lim, goal)
             q_opt = r.q
         else:
-            r = optimise_section(veh, psec, sec.length_m, q, target, soc0, hybrid, lim, goal)
+            # the paper's search, and the fallbacks only where it meets the time with no candidate: called
+            # apart so that a line that never needs them never compiles them (optimise_section = both)
+            r = optimise_section_paper(veh, psec, sec.length_m, q, target, soc0, hybrid, lim, goal)
+            if r.status == SEARCH_NO_CANDIDATE:
+                r = optimise_section_fallback(veh, psec, sec.length_m, q, target, soc0, hybrid, lim, goal, r)
             q_opt = q
         out.append(SectionPlan(sec.index, int(r.status), float(r.p_va), float(r.s_cr_m), float(r.x), float(q_opt),
                                float(r.time_s), float(r.cost), int(r.simulations)))
