@@ -9,6 +9,7 @@ import sys
 import time
 
 from ..errors import FastrailError, SimulationError
+from ..solve.inputs import RESERVE_MAX
 
 
 def _fmt_table(rows):
@@ -194,16 +195,6 @@ def _cmd_compare(args):
     return 0
 
 
-def _factor(text):
-    try:
-        x = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"takes a number >= 0, got {text!r}") from None
-    if not 0.0 <= x <= 10.0:
-        raise argparse.ArgumentTypeError(f"{x:g} is outside the allowed range [0, 10]")
-    return x
-
-
 def _cmd_sweep(args):
     from ..studies.sweep import load_spec, sweep
 
@@ -231,24 +222,25 @@ def _jobs(text):
     return n
 
 
-def _step(text):
-    try:
-        x = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"takes a number > 0, got {text!r}") from None
-    if not (x > 0.0 and x < float("inf")):
-        raise argparse.ArgumentTypeError(f"takes a number > 0, got {x:g}")
-    return x
+def _number_in(lo, hi, lo_open=False):
+    """An argparse type: a finite number in [lo, hi] ((lo, hi] with ``lo_open``), the range in the message."""
+    where = f"{'(' if lo_open else '['}{lo:g}, {hi:g}]"
+
+    def parse(text):
+        try:
+            x = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"takes a number in {where}, got {text!r}") from None
+        if not (lo < x if lo_open else lo <= x) or not x <= hi:
+            raise argparse.ArgumentTypeError(f"{x:g} is outside the allowed range {where}")
+        return x
+
+    return parse
 
 
-def _reserve(text):
-    try:
-        x = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"--reserve takes a number in [0, 10], got {text!r}") from None
-    if not 0.0 <= x <= 10.0:
-        raise argparse.ArgumentTypeError(f"--reserve = {x:g} is outside the allowed range [0, 10]")
-    return x
+_factor = _number_in(0.0, 10.0)  # CO2 factors [kg/l, kg/kWh]
+_step = _number_in(0.0, 1e9, lo_open=True)  # CSV sampling step [s or m]
+_reserve = _number_in(0.0, RESERVE_MAX)  # the API's own range (solve.inputs.check_reserve)
 
 
 def build_parser():
