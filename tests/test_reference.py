@@ -494,7 +494,10 @@ def test_gearbox_input_torque_limit_binds_in_recuperation(t_in_max):
     _, record = assert_twin_matches(vehicle, MAINTALBAHN.sections[4], 1.0, NO_COAST, x=0.4, soc0=0.5)
     pt = hybrid_power_train(vehicle)
     recuperating = np.flatnonzero(record["mode"] == 6)
-    w_in = [pt.turbine_speed_rad_s(pt.recuperation_gear(v), v) for v in record["v_m_s"][recuperating]]
+    # the M/G turns at the step's mean speed (one phase per braking step: v0 + a dt / 2); the gear from v0
+    v0 = record["v_m_s"][recuperating]
+    v_mean = v0 + 0.5 * record["a_m_s2"][recuperating] * record["dt_s"][recuperating]
+    w_in = [pt.turbine_speed_rad_s(pt.recuperation_gear(v), vm) for v, vm in zip(v0, v_mean)]
     cap = -t_in_max * np.array(w_in) * C2
     assert np.any(np.isclose(record["mg_power_w"][recuperating], cap, rtol=1e-9))
     assert np.all(record["mg_power_w"][recuperating] >= cap * (1 + 1e-9))
@@ -503,7 +506,12 @@ def test_gearbox_input_torque_limit_binds_in_recuperation(t_in_max):
 def test_engine_capacity_caps_charging():
     _, record = assert_twin_matches(LOSSLESS_C1, MAINTALBAHN.sections[0], 1.0, NO_COAST, x=-1.0, soc0=0.5)
     pt = hybrid_power_train(LOSSLESS_C1)
-    charging = np.flatnonzero(record["mode"] == 4)
+    # steps that charge throughout: the record's engine point is a step's last traction phase, and a
+    # step that starts charging while cruising and ends accelerating at full load records the latter,
+    # which lies up to a dt / (2 v) above the full-load curve (force from the step-start speed, the
+    # engine at the mean speed: section.py's rule) -- that is the acceleration's lag, not the charging
+    same_regime = np.append(record["regime"][1:] == record["regime"][:-1], True)
+    charging = np.flatnonzero((record["mode"] == 4) & same_regime)
     full_load = np.array([pt.full_load_torque(w) for w in record["engine_speed_rad_s"][charging]])
     load = record["engine_torque_nm"][charging] / full_load
     assert np.any(np.isclose(load, 1.0, rtol=1e-6)) and load.max() <= 1.0 + 1e-6

@@ -4,8 +4,14 @@ Structure of a step (paper Fig. 2 with the planner of Sec. II-B):
 
 1. at most one regime transition (T1-T5 of Fig. 3) from the state at the step start;
 2. the gear for this step from the previous step's gear and load (the paper's footnote);
-3. maximum traction, the speed-dependent resistance and the engine's operating speed held over the
-   step (explicit Euler in speed);
+3. maximum traction, the speed-dependent resistance, the gear and the converter state held over the
+   step from its start speed (explicit Euler in speed); the engine's and the M/G's operating point
+   in each phase from the phase's mean speed ds / tau = v + a tau / 2, so that the shaft does the
+   wheel work F ds through the efficiencies (energy balances per phase, like the electric kinds'
+   F ds / efficiency and the DP's time-mean speed): one multiply-add per phase, no iteration. The
+   price of keeping the force explicit: at full load the engine then delivers F(v0) (v0 + a tau / 2),
+   up to a tau / (2 v0) above its full-load power (0.4 % at 0.3 m/s^2 and 40 km/h) -- the step's lag,
+   now booked as fuel instead of as wheel work that no engine delivered;
 4. the step is cut into phases at the events that fall inside it -- the cruise end s_cr (T4),
    a braking curve reached (T6), the final braking speed or the stop reached (T3), the start of a
    new gradient or speed-limit piece (forces and cruise speed change there, T2 where the limit
@@ -392,9 +398,11 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
                 engaged = True
                 if hydro:
                     # engine operating point: wheel -> axle gear -> gearbox -> converter -> engine
+                    # the force comes from the step-start state (explicit Euler), the operating point
+                    # from the phase's mean speed ds / tau: shaft work = wheel work F ds / efficiencies
                     t_t = f_net / (body.n_units * kf[gear])
-                    w_t = kw[gear] * v0
-                    if gear == 0 and w_t < tr.lockup_turbine_speed_rad_s:
+                    w_t = kw[gear] * (v + 0.5 * a * tau)
+                    if gear == 0 and kw[gear] * v0 < tr.lockup_turbine_speed_rad_s:
                         w_e, t_p = pump_point(t_t, w_t, y_max, tr.converter_speed_ratio_max, cy_inv, c_tr, c_trl)
                     else:
                         w_e = w_t
@@ -486,10 +494,12 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
                         if w_g <= mg.speed_max_rad_s and (g > 0 or w_g >= tr.lockup_turbine_speed_rad_s):
                             g_rec = g
                     if g_rec >= 0:
-                        w_g = kw[g_rec] * v0
+                        # the M/G's point at the phase's mean speed, like traction: its braking work is F ds
+                        v_m = v + 0.5 * a * tau
+                        w_g = kw[g_rec] * v_m
                         # braking power at the gearbox input after axle and gear losses, capped by the
                         # input torque limit; what the M/G and battery cannot take, the friction brake does
-                        p_in = min(-f_net / body.n_units * v0 * kf[g_rec] / kw[g_rec], tr.input_torque_max_nm * w_g)
+                        p_in = min(-f_net / body.n_units * v_m * kf[g_rec] / kw[g_rec], tr.input_torque_max_nm * w_g)
                         if x > 1.0:
                             p_in *= max(2.0 - x, 0.0)  # recuperation capped: the friction brake takes the rest
                         p_mg, p_el, p_dc, p_batt, i_b, on = hybrid_power(

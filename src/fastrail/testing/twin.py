@@ -43,7 +43,12 @@ A step, as the kernel does it (paper Fig. 2 with the planner of Sec. II-B):
 3. when the wheels may first pull (the first phase that is not coasting), the clutch closes:
    the gear from the previous step's gear and engine load (the paper's footnote), and the
    traction limit at the step-start speed;
-4. the step cut into phases at the events inside it. The events are: the cruise end s_cr (T4),
+4. in every phase the force follows from the step-start state, and the engine's and the M/G's
+   operating point (diesel, hybrid) from the phase's mean speed ds / tau: the shaft then does the
+   wheel work F ds through the efficiencies, as the electric kinds' supply (F ds / efficiency) and
+   the DP reference (its transitions' time-mean speed) do -- the same journey costs the same fuel
+   in all three;
+5. the step cut into phases at the events inside it. The events are: the cruise end s_cr (T4),
    a braking curve reached (T6), the braking target speed or the stop reached (T3), the speed
    falling to zero, and the start of a gradient or speed-limit piece (forces change there; T2
    where the limit rises). Time and fuel are then continuous in p_va and s_cr, and the stop
@@ -191,7 +196,7 @@ class PhaseDemand:
     """What the planner asks of the powertrain in one phase."""
 
     gear: int  # of this step (zero-based)
-    v_step_start_m_s: float  # the speed the engine and M/G speeds are held at over the step
+    v_step_start_m_s: float  # the speed the gear, the traction limit and the converter state are decided at
     wheel_force_n: float  # of the whole vehicle: > 0 pulling, < 0 braking, 0 rolling freely
     pulling: bool  # the wheels pull: a positive force outside coasting
     distance_m: float
@@ -456,13 +461,15 @@ class DieselPowertrain:
             pump_torque = turbine_torque_nm / self.converter_torque_ratio(y)
         return engine_speed, pump_torque
 
-    def drive_shaft_point(self, gear, v_m_s, wheel_force_n):
+    def drive_shaft_point(self, gear, v_step_start_m_s, v_mean_m_s, wheel_force_n):
         """(speed, power) of one unit's drive shaft -- the gearbox input, or the converter's pump
-        in first gear -- for a wheel force of the whole vehicle at train speed ``v_m_s``:
-        wheel -> axle gear -> gearbox -> (converter) -> shaft."""
+        in first gear -- for a wheel force of the whole vehicle over a phase at mean speed
+        ``v_mean_m_s``: wheel -> axle gear -> gearbox -> (converter) -> shaft. The shaft then does
+        the wheel work F ds / efficiencies; whether the converter drives is the step's state, decided
+        at ``v_step_start_m_s`` like the traction limit."""
         input_torque = wheel_force_n / (self.n_units * self.gears[gear].wheel_force_per_input_torque)
-        turbine_speed = self.turbine_speed_rad_s(gear, v_m_s)
-        if self.in_converter(gear, turbine_speed):
+        turbine_speed = self.turbine_speed_rad_s(gear, v_mean_m_s)
+        if self.in_converter(gear, self.turbine_speed_rad_s(gear, v_step_start_m_s)):
             shaft_speed, shaft_torque = self.converter_pump_point(turbine_speed, input_torque)
         else:
             shaft_speed, shaft_torque = turbine_speed, input_torque
@@ -472,10 +479,10 @@ class DieselPowertrain:
 
     # --- the energy of one phase
     def phase_cost(self, demand, soc, boost):
-        """Fuel [kg] of a phase: pulling, the engine point at the step-start speed (where the gear
-        was chosen); otherwise the engines idle. ``soc`` and ``boost`` are the hybrid's."""
+        """Fuel [kg] of a phase: pulling, the engine point at the phase's mean speed (the gear and
+        the converter state chosen at the step-start speed); otherwise the engines idle. ``soc`` and ``boost`` are the hybrid's."""
         if demand.pulling:
-            speed, shaft_power = self.drive_shaft_point(demand.gear, demand.v_step_start_m_s,
+            speed, shaft_power = self.drive_shaft_point(demand.gear, demand.v_step_start_m_s, demand.v_mean_m_s,
                                                         demand.wheel_force_n)
             point = self.engine_running(speed, shaft_power, self.engine_load(speed, shaft_power))
             return PhaseCost(fuel=point.fuel_rate_kg_s * demand.duration_s, engine=point)
@@ -988,7 +995,8 @@ class ParallelHybrid(DieselPowertrain):
     def traction_phase(self, demand, soc, boost):
         """Modes 1-4: the engine and the M/G share the drive shaft power."""
         tau = demand.duration_s
-        speed, shaft_power = self.drive_shaft_point(demand.gear, demand.v_step_start_m_s, demand.wheel_force_n)
+        speed, shaft_power = self.drive_shaft_point(demand.gear, demand.v_step_start_m_s, demand.v_mean_m_s,
+                                                    demand.wheel_force_n)
         pure_share = 0.0
         if self.strategy == "ecms":
             mg_request, pure_share = self.ecms_choice(speed, shaft_power, soc, tau, self.ecms_equivalence_kg_j(boost))
@@ -1030,9 +1038,9 @@ class ParallelHybrid(DieselPowertrain):
         than the brake gives: where it must generate more for the auxiliaries (SOC floor), the
         engine closes C1 and supplies the difference. A boosting factor x in (1, 2] recuperates only
         the share 2 - x (the SOC balance on a long descent)."""
-        tau, v0 = demand.duration_s, demand.v_step_start_m_s
-        speed = self.turbine_speed_rad_s(gear, v0)
-        wheel_power = -demand.wheel_force_n / self.n_units * v0
+        tau, v_mean = demand.duration_s, demand.v_mean_m_s
+        speed = self.turbine_speed_rad_s(gear, v_mean)  # at the phase's mean speed, like traction
+        wheel_power = -demand.wheel_force_n / self.n_units * v_mean
         braking_power = min(wheel_power * self.gears[gear].efficiency, self.input_torque_max_nm * speed)
         if boost > 1.0:
             braking_power *= max(2.0 - boost, 0.0)
