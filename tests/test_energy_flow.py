@@ -107,23 +107,19 @@ def test_fuel_is_fuel_mass_times_lhv(runs, kind):
     assert abs(_rel_residual(flow, "engine")) <= tol
 
 
-@pytest.mark.parametrize("kind", ["hydro-mechanic", "hybrid"])
-def test_diesel_transmission_residual_is_the_step_start_speed(runs, kind):
-    """Engine side (fuel -> map -> eq. (1) -> gearbox input -> gear and axle losses) against the wheel
-    side (F ds): the residual is the kernel taking the engine's point at the step-start speed, the same
-    quantity computed from the wheel side alone, sum F (v0 dt - ds); below 3 % of the wheel work."""
+BALANCE = 1e-3  # issue 13: chemical energy x efficiencies = wheel work + losses within 0.1 % per journey
+
+
+@pytest.mark.parametrize("kind", list(KINDS))
+def test_every_block_balances_within_a_tenth_of_a_percent(runs, kind):
+    """The engine's and the M/G's operating point at each phase's mean speed (kernels.section): the
+    drive shaft does the wheel work F ds through the efficiencies, so no block of the account -- the
+    transmission and the hybrid's braking path included -- leaves more than 0.1 % of its inputs."""
     vehicle, journey = runs[kind]
     flow = journey.energy_flow()
-    resid = flow.residuals()[_block(flow, "drive shaft" if kind == "hybrid" else "transmission")][0]
-    defect = flow["step_start_defect"]
-    assert resid < 0.0 and defect < 0.0  # the engine delivers less than the wheel receives while accelerating
-    assert resid == pytest.approx(defect, rel=0.05)
-    assert abs(resid) < 0.03 * flow["traction_work"]
-    # the same from the trajectories, independently of the account
-    direct = sum(float(np.sum(np.where(s.trajectory.traction_force_n > 0.0, s.trajectory.traction_force_n
-                                       * (s.trajectory.v_m_s * s.trajectory.dt_s - s.trajectory.ds_m), 0.0)))
-                 for s in journey.sections) / J_PER_KWH
-    assert defect == pytest.approx(direct, rel=1e-12)
+    for name, (resid, _) in flow.residuals().items():
+        (inputs,) = [total for n, total, _ in flow.blocks() if n == name]
+        assert abs(resid) <= BALANCE * abs(inputs), (name, resid, inputs)
 
 
 def test_hybrid_electric_path_and_braking(runs):
@@ -132,9 +128,8 @@ def test_hybrid_electric_path_and_braking(runs):
     assert abs(_rel_residual(flow, "electric path")) <= EXACT
     # battery: chemical = terminal + R I^2, the SOC balanced per subsection
     assert abs(flow["battery_chemical"]) < 0.02 * flow["recuperated"]
-    # the M/G's braking share is credited at the step-start speed too: stated as the braking residual
-    resid = flow.residuals()[_block(flow, "braking")][0]
-    assert resid < 0.0 and abs(resid) < 0.1 * flow["recuperated"]
+    # the M/G's braking share at the mean speed: its power x tau is its share of F ds, the block closes
+    assert abs(_rel_residual(flow, "braking")) <= EXACT
     assert flow["friction_brake"] > 0.0
     assert flow["aux_electric"] == pytest.approx(
         vehicle.n_units * vehicle.aux_electric_share * vehicle.engine.aux_const_w * journey.time_s / J_PER_KWH,

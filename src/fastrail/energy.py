@@ -10,12 +10,10 @@ stated as a line of its own and never absorbed into a loss:
 * the wheel block is an identity of the record (round-off);
 * the simple and electric kinds and the battery and electric path of the hybrid are exact up to
   round-off (the record holds their powers as step means, and their chains are linear);
-* the diesel's transmission block is not: the kernel takes the engine's operating point at the speed
-  at the start of each step (F v0 dt at the wheel) while the wheel work is F ds over the step, so the
-  engine delivers ~2 % less than the wheel receives in accelerations (a model defect, issue 13 item 1).
-  The block states that residual, and an info line gives the same quantity from the wheel side alone,
-  sum F (v0 dt - ds). The hybrid's M/G braking path has the same defect (its share of the braking
-  force is credited at v0): the braking block states it as its residual.
+* the diesel's transmission block and the hybrid's drive shaft and braking close to the record's
+  resolution: the kernel takes the engine's and the M/G's operating point at each phase's mean speed,
+  so the shaft does the wheel work F ds through the efficiencies (issue 13 item 1); what remains is
+  the record's step means where a step holds phases of different kinds.
 
 Steps that hold several phases (a cruise end, a braking curve, a new gradient inside the step) are
 recorded as step means. Where the engine's point changes inside a step the record keeps the last
@@ -94,7 +92,6 @@ _GEARS = [
     ("gearbox_loss", "loss", "gearbox"),
     ("axle_loss", "loss", "axle gear"),
     _TRACTION_OUT,
-    ("step_start_defect", "info", "wheel side alone: sum F_trac (v0 dt - ds)"),
 ]
 _FRICTION_BRAKE = [("braking_work", "in", "braking work at the wheel"), ("friction_brake", "loss", "friction brake")]
 _MG_OUT = ("mg_to_shaft", "M/G motoring: mechanical work")
@@ -511,12 +508,14 @@ def _hydro(traj, diesel, hybrid):
     eta_g = np.asarray(gb.efficiencies)
     eta_a = diesel.axle_efficiency
     gear = np.clip(traj.gear - 1, 0, len(ratios) - 1)
-    w_t = kw[gear] * v0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        v_mean = np.where(dt > 0.0, ds / dt, v0)  # the kernel's operating point: the mean speed
+    w_t = kw[gear] * v_mean
     slip = traction & (traj.engine_speed_rad_s > w_t * (1.0 + 1e-9) + 1e-12)
     e_gb = np.where(traction, shaft_net, 0.0)
     # where the converter or the clutch slips, the gearbox input the kernel derives from the wheel force
     # at the step-start speed (turbine side); elsewhere the engine side's own work
-    e_turb = np.where(slip, traj.traction_force_n * v0 * dt / (eta_g[gear] * eta_a), e_gb)
+    e_turb = np.where(slip, traj.traction_force_n * ds / (eta_g[gear] * eta_a), e_gb)
     q = {
         "fuel": float(np.sum(fuel_j)),
         "combustion_loss": float(np.sum(fuel_j - ind)),
@@ -527,21 +526,18 @@ def _hydro(traj, diesel, hybrid):
         "converter_loss": float(np.sum(np.where(traction, e_gb - e_turb, 0.0))),
         "gearbox_loss": float(np.sum(e_turb * (1.0 - eta_g[gear]))),
         "axle_loss": float(np.sum(e_turb * eta_g[gear] * (1.0 - eta_a))),
-        "step_start_defect": float(np.sum(np.where(traction, traj.traction_force_n * (v0 * dt - ds), 0.0))),
     }
     if hybrid is None:
         q["friction_brake"] = float(np.sum(wb))
         return q
-    # braking: the M/G's share of the braking force (kernel: power at v0 through axle and gear in the
-    # recuperation gear); its real work at the wheel is that share of F ds -- the rest is the friction brake
+    # braking: the M/G's share of the braking work F ds (kernel: power at the mean speed through axle and
+    # gear in the recuperation gear) -- the rest is the friction brake
     up_part = gb.upshift_rpm[0] * RPM
     g_rec = np.zeros(len(v0), dtype=np.int64)
     for _ in range(len(ratios) - 1):
         g_rec = np.where((g_rec < len(ratios) - 1) & (kw[g_rec] * v0 >= up_part), g_rec + 1, g_rec)
     rec_in = np.where(braking, e_minus / c2 - e_out, 0.0)  # gearbox input from the wheels
-    r_v0 = rec_in / (eta_g[g_rec] * eta_a)  # at the wheel, at the step-start speed
-    with np.errstate(divide="ignore", invalid="ignore"):
-        r_wheel = np.where(braking & (v0 * dt > 0.0), r_v0 * ds / (v0 * dt), 0.0)
+    r_wheel = rec_in / (eta_g[g_rec] * eta_a)  # the M/G's share of the braking work at the wheel
     p_batt, p_chem = traj.battery_power_w, traj.chemical_power_w
     q.update({
         "clutch_c1_loss": float(np.sum((1.0 - c1) * after_c1_in)),
@@ -551,8 +547,8 @@ def _hydro(traj, diesel, hybrid):
         "clutch_c2_loss": float(np.sum(c2_loss[~braking])),
         "friction_brake": float(np.sum(np.where(traction, 0.0, wb - r_wheel))),
         "braking_with_traction": float(np.sum(wb[traction])),
-        "axle_loss_braking": float(np.sum(r_v0 * (1.0 - eta_a))),
-        "gearbox_loss_braking": float(np.sum(r_v0 * eta_a * (1.0 - eta_g[g_rec]))),
+        "axle_loss_braking": float(np.sum(r_wheel * (1.0 - eta_a))),
+        "gearbox_loss_braking": float(np.sum(r_wheel * eta_a * (1.0 - eta_g[g_rec]))),
         "clutch_c2_loss_braking": float(np.sum(c2_loss[braking])),
         "mg_loss_braking": float(np.sum(mg_loss[braking])),
         "dc_converter_loss_braking": float(np.sum(conv_loss[braking])),
