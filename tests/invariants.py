@@ -77,6 +77,12 @@ def check_powertrain(vehicle, section, res):
     assert np.all(w >= e.idle_speed_rpm * RPM - 1e-9)
     assert np.all(w <= e.max_speed_rpm * RPM + 1e-9)
     t_full = np.interp(w / RPM, e.full_load_speed_rpm, e.full_load_torque_nm)
+    # the traction limit is the step-start speed's and the engine point the mean speed's (kernels.section):
+    # in a locked gear the torque of a full-load step is the full-load torque at the step-start speed
+    v_mean = tr.v_m_s + 0.5 * tr.a_m_s2 * tr.dt_s
+    with np.errstate(divide="ignore", invalid="ignore"):
+        w_start = np.where(v_mean > 0.0, w * tr.v_m_s / v_mean, w)
+    t_full = np.maximum(t_full, np.interp(w_start / RPM, e.full_load_speed_rpm, e.full_load_torque_nm))
     assert np.all(tr.engine_torque_nm[engaged] <= t_full[engaged] * (1 + 1e-3) + 1e-6)
     # gearbox input torque limit: engine torque less the auxiliaries of eq. (1); in the converter
     # range the engine point comes from the converter's inverse tables (linear on 801 nodes, ~1e-5)

@@ -33,14 +33,15 @@ def hybrid2(hybrid, maintalbahn):
     return fastrail.optimise(hybrid, maintalbahn, reserve=0.10, n_jobs=2, optimise_braking=True)
 
 
-def recuperation_gear(vehicle, v):
-    """The gear the part-load schedule holds at speed v (the kernel's recuperation gear)."""
+def recuperation_speeds(vehicle, v0, v_mean):
+    """Gearbox input speeds the M/G may recuperate through at a step: the locked gears within the M/G's
+    speed at the step-start speed ``v0``, each at the step's mean speed (the kernel's rule; it picks the
+    one that recuperates the most)."""
     d = vehicle.diesel
-    g, ratios = 0, d.gearbox.ratios
-    kw = [d.axle_ratio * r / d.wheel_radius_m for r in ratios]
-    while g < len(ratios) - 1 and kw[g] * v >= d.gearbox.upshift_rpm[0] * RPM:
-        g += 1
-    return g, kw[g] * v
+    w_lock = pack_vehicle(vehicle).transmission.lockup_turbine_speed_rad_s
+    kw = [d.axle_ratio * r / d.wheel_radius_m for r in d.gearbox.ratios]
+    return [k * v_mean for g, k in enumerate(kw)
+            if k * v0 <= vehicle.motor_generator.speed_max_rpm * RPM and (g > 0 or k * v0 >= w_lock)]
 
 
 def check_hybrid_section(vehicle, section, res):
@@ -72,12 +73,14 @@ def check_hybrid_section(vehicle, section, res):
     # recuperation: only while braking, through a locked gear within the gearbox input torque limit
     rec = tr.mode == 6
     for k in np.flatnonzero(rec):
-        g, w_in = recuperation_gear(vehicle, tr.v_m_s[k])
-        t_in = -tr.mg_power_w[k] / mg.clutch_mg_efficiency / w_in
-        assert t_in <= vehicle.gearbox.input_torque_max_nm * (1 + 1e-6)
-        assert -tr.mg_power_w[k] <= mg.torque_max_nm * w_in * (1 + 1e-9)
+        v_mean = tr.v_m_s[k] + 0.5 * tr.a_m_s2[k] * dt[k]
+        # some gear the M/G may brake through holds both limits (the kernel's is one of them)
+        assert any(-tr.mg_power_w[k] / mg.clutch_mg_efficiency / w_in <= vehicle.gearbox.input_torque_max_nm
+                   * (1 + 1e-6) and -tr.mg_power_w[k] <= mg.torque_max_nm * w_in * (1 + 1e-9)
+                   for w_in in recuperation_speeds(vehicle, tr.v_m_s[k], v_mean)), k
         assert tr.braking_force_n[k] > 0.0
-    assert np.all(tr.mg_power_w[rec] <= 0.0)
+    # (a step that starts recuperating and ends pulling keeps one mean M/G power: braking-only steps here)
+    assert np.all(tr.mg_power_w[rec & (tr.traction_force_n == 0.0)] <= 0.0)
     assert res.recuperated_kwh <= res.braking_energy_wheel_kwh
     assert set(np.unique(tr.mode)) <= {1, 2, 3, 4, 5, 6}
 
@@ -133,6 +136,23 @@ def test_mg_disabled_reproduces_the_diesel_of_the_same_mass(hybrid, maintalbahn)
     assert [(s.p_va, s.s_cr_m, s.time_s, s.fuel_kg) for s in off.sections] == \
         [(s.p_va, s.s_cr_m, s.time_s, s.fuel_kg) for s in diesel.sections]
     assert off.fuel_kg == diesel.fuel_kg
+
+
+@pytest.mark.parametrize("index", [0, 3, 5, 12])
+def test_an_enabled_mg_with_nothing_to_do_costs_the_diesel_plus_3_t_exactly(hybrid, maintalbahn, index):
+    """The M/G switched on but idle: no boosting (x = 0), every auxiliary mechanical, a full battery
+    (recuperation can store nothing, the engine idles). Clutch C2 then stays open in traction (no
+    no-load loss, mode 1), and C1 is the diesel's clutch C (one model): fuel, time and work equal the
+    diesel's with the hybrid's mass bit for bit."""
+    idle_mg = hybrid.replace(aux_electric_share=0.0)
+    sec = maintalbahn.sections[index]
+    ps, ms = pack_section(sec), max_steps_for(sec)
+    h = run(pack_vehicle(idle_mg), ps, sec.length_m, 0.8, 0.6 * sec.length_m, 1.0, 0.0, hybrid.battery.soc_max, ms)
+    d = run(pack_vehicle(hybrid.as_diesel()), ps, sec.length_m, 0.8, 0.6 * sec.length_m, 1.0, 0.0, 0.5, ms)
+    # (the M/G generates just its losses into a full battery: recuperated energy is rounding)
+    assert h.status == d.status == 0 and abs(h.recuperated_j) < 1e-6 and h.soc_end == hybrid.battery.soc_max
+    assert (h.time_s, h.cost, h.traction_work_j, h.braking_work_j, h.steps) == \
+        (d.time_s, d.cost, d.traction_work_j, d.braking_work_j, d.steps)
 
 
 def test_diesel_ignores_the_hybrid_arguments(vt642, maintalbahn):

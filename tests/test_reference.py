@@ -69,7 +69,9 @@ SOC_START = HYBRID.battery.soc_start
 SOC_MIN, SOC_MAX = HYBRID.battery.soc_min, HYBRID.battery.soc_max
 C2 = HYBRID.motor_generator.clutch_mg_efficiency
 # K2 cannot show with a lossless clutch C1 (the kernel's second factor is then 1): charging cases
-LOSSLESS_C1 = with_mg(HYBRID, clutch_engine_efficiency=1.0)
+# C1 is the diesel's clutch C (one model): lossless on both sides
+LOSSLESS_C1 = HYBRID.replace(diesel=HYBRID.diesel.replace(clutch_efficiency=1.0),
+                             motor_generator=dataclasses.replace(HYBRID.motor_generator, clutch_engine_efficiency=1.0))
 
 
 def one_section(length_m, limits_kmh=((None, None, 100.0),), gradients=()):
@@ -260,7 +262,9 @@ def test_shifts_through_every_gear_and_locks_the_converter():
 def test_part_load_shifts_while_cruising_in_a_hilly_run():
     section = one_section(9000.0, ((None, None, 90.0),), gradients=[(2000.0, 4000.0, 0.018),
                                                                      (4000.0, 6000.0, -0.012)])
-    _, record = assert_twin_matches(VT642, section, 0.4, NO_COAST)  # v_d = 48 km/h: gears 3 and 4
+    # v_d = 45.6 km/h: gears 3 and 4 (0.37-0.39 shift while cruising since clutch C's 0.99 and the
+    # mean-speed engine point; 0.4, the value before, now holds 4th throughout)
+    _, record = assert_twin_matches(VT642, section, 0.38, NO_COAST)
     cruising = (record["regime"] == CRUISE) & traction_steps(record)
     assert cruising.any()
     assert len(set(record["gear"][cruising])) >= 2  # the load changes the gear while cruising
@@ -440,14 +444,13 @@ def test_soc_floor_binds():
 
 
 def test_soc_floor_while_braking_in_the_converter():
-    # 15 km/h: first gear below lock-up throughout, so braking cannot recuperate (mode 5), and at
-    # the floor the idling engine drives the decoupled M/G for the electrical auxiliaries
+    # 15 km/h: first gear below lock-up throughout, and at the floor the engine charges in traction
+    # (mode 4); braking cannot recuperate through the converter, so it recuperates through the locked
+    # gear that generates the most (a higher one: the M/G below engine idle, C1 open) and charges
     _, record = assert_twin_matches(HYBRID, one_section(300.0, ((None, None, 15.0),)), 1.0, NO_COAST, x=1.0,
                                     soc0=SOC_MIN)
-    assert 6 not in record["mode"]
-    engine_drives = (record["mode"] == 5) & (record["mg_power_w"] < 0.0)
-    assert engine_drives.any()
-    assert np.all(record["battery_power_w"][engine_drives] <= 1e-6)
+    assert 4 in record["mode"] and 6 in record["mode"]
+    assert np.all(record["battery_power_w"][record["mode"] == 6] < 0.0)
 
 
 def test_soc_ceiling_binds_in_recuperation():
@@ -488,6 +491,13 @@ def test_battery_limit_binds(change, field, bound):
     assert np.all(np.sign(bound) * record[field] <= abs(bound) * (1 + 1e-9))
 
 
+def braking_demand(record, k):
+    """The braking phase of step ``k`` of a twin record (one phase: the step's mean values)."""
+    v0, a, dt = record["v_m_s"][k], record["a_m_s2"][k], record["dt_s"][k]
+    return ref.PhaseDemand(gear=0, v_step_start_m_s=v0, wheel_force_n=-record["braking_force_n"][k], pulling=False,
+                           distance_m=v0 * dt + 0.5 * a * dt * dt, duration_s=dt, v_phase_start_m_s=v0, a_m_s2=a)
+
+
 @pytest.mark.parametrize("t_in_max", [1800.0, 900.0])
 def test_gearbox_input_torque_limit_binds_in_recuperation(t_in_max):
     vehicle = HYBRID.replace(diesel=with_gearbox(HYBRID.diesel, input_torque_max_nm=t_in_max))
@@ -495,9 +505,10 @@ def test_gearbox_input_torque_limit_binds_in_recuperation(t_in_max):
     pt = hybrid_power_train(vehicle)
     recuperating = np.flatnonzero(record["mode"] == 6)
     # the M/G turns at the step's mean speed (one phase per braking step: v0 + a dt / 2); the gear from v0
-    v0 = record["v_m_s"][recuperating]
-    v_mean = v0 + 0.5 * record["a_m_s2"][recuperating] * record["dt_s"][recuperating]
-    w_in = [pt.turbine_speed_rad_s(pt.recuperation_gear(v), vm) for v, vm in zip(v0, v_mean)]
+    w_in = []
+    for k in recuperating:
+        demand = braking_demand(record, k)
+        w_in.append(pt.turbine_speed_rad_s(pt.recuperation_gear(demand), demand.v_mean_m_s))
     cap = -t_in_max * np.array(w_in) * C2
     assert np.any(np.isclose(record["mg_power_w"][recuperating], cap, rtol=1e-9))
     assert np.all(record["mg_power_w"][recuperating] >= cap * (1 + 1e-9))
@@ -582,7 +593,10 @@ def test_coasting_freely_agrees(x):
 def test_twin_capped_charging_runs_the_engine_at_full_load():
     _, record = ref.simulate_reference(HYBRID, MAINTALBAHN.sections[0], 1.0, NO_COAST, x=-1.0, soc0=0.5)
     pt = hybrid_power_train(HYBRID)
-    charging = record["mode"] == 4
+    # steps that charge throughout (see test_engine_capacity_caps_charging: a step ending in a full-load
+    # acceleration records that phase's point, up to a dt / (2 v) above full load)
+    same_regime = np.append(record["regime"][1:] == record["regime"][:-1], True)
+    charging = (record["mode"] == 4) & same_regime
     full_load = np.array([pt.full_load_torque(w) for w in record["engine_speed_rad_s"][charging]])
     assert np.isclose((record["engine_torque_nm"][charging] / full_load).max(), 1.0, rtol=1e-6)
 
@@ -591,8 +605,9 @@ def test_capped_charging_agrees():
     assert_twin_matches(HYBRID, MAINTALBAHN.sections[0], 1.0, NO_COAST, x=-1.0, soc0=0.5)
 
 
-# a slight downhill at 80 km/h: cruising needs a little brake (~3 kW per unit at the gearbox input)
-WEAK_BRAKING = one_section(6000.0, ((None, None, 80.0),), gradients=[(1000.0, 5000.0, -0.0045)])
+# a slight downhill at 80 km/h: cruising needs a little brake (~7 kW per unit at the gearbox input: more
+# than the M/G's no-load loss in its best gear, less than the electrical auxiliaries at the SOC floor)
+WEAK_BRAKING = one_section(6000.0, ((None, None, 80.0),), gradients=[(1000.0, 5000.0, -0.005)])
 
 
 def test_twin_recuperation_at_the_soc_floor_takes_no_more_than_the_brake_gives():
@@ -600,18 +615,19 @@ def test_twin_recuperation_at_the_soc_floor_takes_no_more_than_the_brake_gives()
     pt = hybrid_power_train(HYBRID)
     idle_rate = pt.idle_fuel_rate_kg_s
     recuperating = np.flatnonzero(record["mode"] == 6)
-    excess = []
+    excess, kept = [], []
     for k in recuperating:
-        v = record["v_m_s"][k]
-        gear = pt.recuperation_gear(v)
-        w = pt.turbine_speed_rad_s(gear, v)
-        brake_gives = min(record["braking_force_n"][k] / pt.n_units * v * pt.gears[gear].efficiency,
-                          pt.input_torque_max_nm * w)
+        demand = braking_demand(record, k)
+        gear = pt.recuperation_gear(demand)
+        if gear is None:
+            continue  # a step of several phases: its means are not one phase's
+        kept.append(k)
+        brake_gives = pt.recuperation_braking_power_w(demand, gear, 0.0)
         excess.append(-record["mg_power_w"][k] / C2 - brake_gives)
     excess = np.array(excess)
     assert (excess > 1e3).sum() > 50  # the auxiliaries need more than the brake gives
     # ... and there the engine supplies the difference: it burns more than idling
-    assert np.all(record["fuel_rate"][recuperating[excess > 1e3]] > idle_rate * (1 + 1e-3))
+    assert np.all(record["fuel_rate"][np.array(kept)[excess > 1e3]] > idle_rate * (1 + 1e-3))
 
 
 def test_recuperation_at_the_soc_floor_agrees():

@@ -30,6 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import FastrailError
+from .kernels.pack import pack_vehicle
 from .vehicles.components import RPM, Battery, Engine, Gearbox, MotorGenerator, TorqueConverter
 from .vehicles.conventional import HydroMechanicVehicle, SimpleVehicle
 from .vehicles.electric import BatteryElectricVehicle, DieselElectricVehicle, ElectricVehicle
@@ -113,7 +114,8 @@ def _layout(kind):
     if kind == "hydro-mechanic":
         return [
             ("engine (% of the fuel's chemical energy)",
-             _ENGINE + [("engine_to_shaft", "out", "engine work to the gearbox input"), _STANDING]),
+             _ENGINE + [("clutch_c1_loss", "loss", "clutch C (engine)"),
+                        ("engine_to_shaft", "out", "engine work to the gearbox input"), _STANDING]),
             ("transmission (engine side -> wheel)", [("engine_to_shaft", "in", "engine work to the gearbox input")]
              + _GEARS),
             _WHEEL,
@@ -480,7 +482,7 @@ def _hydro(traj, diesel, hybrid):
     mg = hybrid.motor_generator if hybrid is not None else None
     p_el_aux = hybrid.aux_electric_share * e.aux_const_w if hybrid is not None else 0.0
     eng = _Engine.of(e, e.aux_const_w - p_el_aux)
-    c1 = mg.clutch_engine_efficiency if mg is not None else 1.0
+    c1 = diesel.clutch_efficiency  # clutch C, the hybrid's C1 (validated equal)
     c2 = mg.clutch_mg_efficiency if mg is not None else 1.0
     dt, ds, v0 = traj.dt_s, traj.ds_m, traj.v_m_s
     fuel_j, ind, fric, shaft = _engine_steps(traj, eng, n)
@@ -527,20 +529,17 @@ def _hydro(traj, diesel, hybrid):
         "gearbox_loss": float(np.sum(e_turb * (1.0 - eta_g[gear]))),
         "axle_loss": float(np.sum(e_turb * eta_g[gear] * (1.0 - eta_a))),
     }
+    q["clutch_c1_loss"] = float(np.sum((1.0 - c1) * after_c1_in))  # the diesel's clutch C, a hybrid's C1
     if hybrid is None:
         q["friction_brake"] = float(np.sum(wb))
         return q
     # braking: the M/G's share of the braking work F ds (kernel: power at the mean speed through axle and
     # gear in the recuperation gear) -- the rest is the friction brake
-    up_part = gb.upshift_rpm[0] * RPM
-    g_rec = np.zeros(len(v0), dtype=np.int64)
-    for _ in range(len(ratios) - 1):
-        g_rec = np.where((g_rec < len(ratios) - 1) & (kw[g_rec] * v0 >= up_part), g_rec + 1, g_rec)
+    g_rec = _recuperation_gear(traj, hybrid, kw, eta_g * eta_a, v_mean)
     rec_in = np.where(braking, e_minus / c2 - e_out, 0.0)  # gearbox input from the wheels
     r_wheel = rec_in / (eta_g[g_rec] * eta_a)  # the M/G's share of the braking work at the wheel
     p_batt, p_chem = traj.battery_power_w, traj.chemical_power_w
     q.update({
-        "clutch_c1_loss": float(np.sum((1.0 - c1) * after_c1_in)),
         "engine_to_shaft_braking": float(np.sum(e_out[braking])),
         "mg_to_shaft": float(np.sum(e_plus[~braking])),
         "shaft_to_mg": float(np.sum(e_minus[~braking])),
@@ -560,6 +559,30 @@ def _hydro(traj, diesel, hybrid):
         "aux_electric": float(np.sum(n * (p_batt - p_dc) * dt)),
     })
     return q
+
+
+def _recuperation_gear(traj, hybrid, kw, eta, v_mean):
+    """Per step, the kernel's recuperation gear (``kernels.section``): of the gears locked and within
+    the M/G's speed at the step-start speed, the one whose M/G generates the most terminal power at the
+    step's mean speed within the input torque and M/G limits (lowest on a tie; 0 where none)."""
+    mg, gb, n = hybrid.motor_generator, hybrid.diesel.gearbox, hybrid.n_units
+    w_lock = pack_vehicle(hybrid).transmission.lockup_turbine_speed_rad_s
+    v0 = traj.v_m_s
+    p_wheel = traj.braking_force_n * v_mean / n
+    best = np.zeros(len(v0))
+    g_rec = np.zeros(len(v0), dtype=np.int64)
+    for g in range(len(kw)):
+        w0, w = kw[g] * v0, kw[g] * v_mean
+        ok = (w0 <= mg.speed_max_rpm * RPM) & ((g > 0) | (w0 >= w_lock)) & (w > 0.0)
+        w_safe = np.where(ok, w, 1.0)
+        p_gen = np.minimum(np.minimum(p_wheel * eta[g], gb.input_torque_max_nm * w_safe) * mg.clutch_mg_efficiency,
+                           np.minimum(mg.torque_max_nm * w_safe, mg.power_max_w))
+        t = p_gen / w_safe
+        p_el = -p_gen + mg.loss_copper_w_per_nm2 * t * t + mg.loss_iron_w_s * w_safe + mg.loss_constant_w
+        better = ok & (p_el < best)
+        best = np.where(better, p_el, best)
+        g_rec = np.where(better, g, g_rec)
+    return g_rec
 
 
 def _simple(traj, vehicle):

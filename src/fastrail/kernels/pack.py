@@ -341,9 +341,11 @@ class ConverterModel:
         return brentq(gap, 1e-6, w_hi, xtol=1e-10, maxiter=200)
 
 
-def _pack_hydro(veh, aux_mech_w=None, shaft_efficiency=1.0, family=DIESEL, **extra):
+def _pack_hydro(veh, aux_mech_w=None, shaft_efficiency=None, family=DIESEL, **extra):
     """The diesel record; a hybrid passes its mechanical share of P_aux,c, clutch C1's efficiency,
-    its family and its M/G and battery (``extra``)."""
+    its family and its M/G and battery (``extra``). The diesel's own clutch C by default."""
+    if shaft_efficiency is None:
+        shaft_efficiency = veh.clutch_efficiency
     e, g = veh.engine, veh.gearbox
     aux_w = e.aux_const_w if aux_mech_w is None else aux_mech_w
     body = _body(veh, brake_decel_m_s2=veh.brake_decel_m_s2, n_units=veh.n_units,
@@ -370,7 +372,7 @@ def _pack_hydro(veh, aux_mech_w=None, shaft_efficiency=1.0, family=DIESEL, **ext
                         n_gears=len(g.ratios), lockup_turbine_speed_rad_s=w_lock, upshift_part_rad_s=up_part,
                         upshift_full_rad_s=up_full, downshift_part_rad_s=dn_part, downshift_full_rad_s=dn_full,
                         converter_speed_ratio_max=nu_cap, converter_torque_inv_step_s_rad=ct_inv,
-                        converter_y_inv_step=cy_inv)
+                        converter_y_inv_step=cy_inv, clutch_efficiency=shaft_efficiency)
     ratios = np.array(g.ratios)
     kw = veh.axle_ratio * ratios / veh.wheel_radius_m
     kf = ratios * np.array(g.efficiencies) * veh.axle_ratio * veh.axle_efficiency / veh.wheel_radius_m

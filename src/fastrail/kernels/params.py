@@ -116,6 +116,8 @@ TRANSMISSION = (
       "1 / grid step of the converter's max turbine torque table over turbine speed", HYDRO),
     P("converter_y_inv_step", "sqrt(N m) s/rad",
       "1 / grid step of the converter inversion tables over y = w_t / sqrt(T_t)", HYDRO),
+    P("clutch_efficiency", "-", "clutch C between engine and gearbox input (a hybrid's C1), constant", HYDRO,
+      1.0),
 )
 
 MOTOR_GENERATOR = (

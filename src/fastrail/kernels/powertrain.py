@@ -168,7 +168,9 @@ def hybrid_power(p_mg_req, w, coupled, soc, tau, u0, mg, bat):
     M/G on).
 
     ``coupled``: the M/G turns at ``w`` and is asked for ``p_mg_req`` (traction share or
-    recuperation), limited by its torque and power. Otherwise it stands by, decoupled, and the
+    recuperation), limited by its torque and power. Clutch C2 closes only for a non-zero power: an M/G
+    with nothing to do (mode 1, x = 0, a limit of zero) is decoupled and draws no no-load loss (paper
+    Sec. III: C2 separates the M/G from the drive shaft). Otherwise it stands by, decoupled, and the
     battery feeds the electrical auxiliaries alone -- unless the battery cannot (SOC at its floor):
     then the engine drives the M/G at ``w`` to feed them. Last, the battery's power, current and SOC
     window over the phase cap the M/G power (the rest goes to the engine or the friction brake).
@@ -176,11 +178,11 @@ def hybrid_power(p_mg_req, w, coupled, soc, tau, u0, mg, bat):
     pb_lo, pb_hi = battery_window(soc, u0, tau, bat)
     t_lim = mg_torque_limit(w, mg.torque_max_nm, mg.power_max_w, mg.speed_max_rad_s)
     p_mg = min(max(p_mg_req, -t_lim * w), t_lim * w) if coupled else 0.0
-    on = coupled
+    on = coupled and p_mg != 0.0
     p_el, p_dc, p_batt = mg_chain(p_mg, w, on, mg)
     if p_batt > pb_hi or p_batt < pb_lo:
-        if not coupled and p_batt > pb_hi:
-            on = True
+        if p_batt > pb_hi:
+            on = True  # the SOC floor: the M/G must generate for the auxiliaries
         if on:
             target = min(max(p_batt, pb_lo), pb_hi)
             p_mg = min(max(mg_for_battery(target, w, mg), -t_lim * w), t_lim * w)
@@ -224,7 +226,7 @@ def ecms_cost(p_mg, p_shaft, w, s_eq, u0, inv_c1, inv_1mpm, eng, mg, bat):
     c2_eta = mg.clutch_mg_efficiency
     d = p_mg * c2_eta if p_mg > 0.0 else p_mg / c2_eta
     fuel = fuel_rate(eng, w, ((p_shaft - d) * inv_c1 + eng.aux_power_w) * inv_1mpm)
-    p_batt = mg_chain(p_mg, w, True, mg)[2]
+    p_batt = mg_chain(p_mg, w, p_mg != 0.0, mg)[2]  # at zero C2 is open: no no-load loss
     return fuel + s_eq * u0 * battery_current(p_batt, u0, bat.resistance_ohm)
 
 

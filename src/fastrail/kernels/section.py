@@ -68,6 +68,8 @@ from .powertrain import (
     hybrid_power,
     pump_point,
     mg_chain,
+    mg_electric,
+    mg_torque_limit,
     shift,
     simple_force_max,
     table,
@@ -186,7 +188,7 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
     genset = src == SRC_GENSET
     de_inv = drv.genset_inv_step_1_w
     v_end = tgt_v[tgt_v.shape[0] - 1]
-    c1_eta = mg.clutch_engine_efficiency if hyb else 1.0
+    c1_eta = tr.clutch_efficiency if hydro else 1.0  # clutch C (a hybrid's C1): one model for both
     inv_c1 = 1.0 / c1_eta
     # ECMS: x in [-1, 1] maps monotonically to the equivalence factor s = s0 8^(-x) [kg/J] (a larger
     # x makes the battery cheaper, so the SOC ends lower: balance_soc's contract holds unchanged)
@@ -484,24 +486,38 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
                 if hyb:
                     u0 = table(soc, bat.ocv_inv_step, ocv_t)
                     g_rec = -1
+                    p_in = 0.0
+                    w_g = 0.0
                     if f_net < 0.0 and v0 > 0.0:
-                        # recuperation (mode 6) in the gear the gearbox's own part-load schedule holds
-                        # while the train slows (its control is the diesel's), if locked and in range
-                        g = 0
-                        while g < n_gears - 1 and kw[g] * v0 >= tr.upshift_part_rad_s:
-                            g += 1
-                        w_g = kw[g] * v0
-                        if w_g <= mg.speed_max_rad_s and (g > 0 or w_g >= tr.lockup_turbine_speed_rad_s):
-                            g_rec = g
-                    if g_rec >= 0:
-                        # the M/G's point at the phase's mean speed, like traction: its braking work is F ds
+                        # recuperation (mode 6) in the gear that recuperates the most: the M/G's
+                        # generated terminal power is the largest within the gearbox input torque limit and
+                        # the M/G's torque, power and speed limits (the controller picks the gear while
+                        # braking, not the part-load shift schedule); locked gears only, lowest gear on a
+                        # tie. The point at the phase's mean speed, like traction: the braking work is F ds.
+                        # Which gears are locked and within the M/G's speed: at the step-start speed.
                         v_m = v + 0.5 * a * tau
-                        w_g = kw[g_rec] * v_m
-                        # braking power at the gearbox input after axle and gear losses, capped by the
-                        # input torque limit; what the M/G and battery cannot take, the friction brake does
-                        p_in = min(-f_net / body.n_units * v_m * kf[g_rec] / kw[g_rec], tr.input_torque_max_nm * w_g)
-                        if x > 1.0:
-                            p_in *= max(2.0 - x, 0.0)  # recuperation capped: the friction brake takes the rest
+                        p_wheel = -f_net / body.n_units * v_m
+                        # x in (1, 2]: the share 2 - x of what the gear could take (the friction brake the rest)
+                        rec_share = max(2.0 - x, 0.0) if x > 1.0 else 1.0
+                        best = 0.0
+                        for g in range(n_gears):
+                            w0 = kw[g] * v0
+                            w_c = kw[g] * v_m
+                            if w0 > mg.speed_max_rad_s or (g == 0 and w0 < tr.lockup_turbine_speed_rad_s) or w_c <= 0.0:
+                                continue
+                            # braking power at the gearbox input after axle and gear losses, capped by the
+                            # input torque limit; what the M/G and battery cannot take, the friction brake does
+                            p_g = min(p_wheel * kf[g] / kw[g], tr.input_torque_max_nm * w_c) * rec_share
+                            p_gen = min(p_g * c2_eta, mg_torque_limit(w_c, mg.torque_max_nm, mg.power_max_w,
+                                                                      mg.speed_max_rad_s) * w_c)
+                            p_el_g = mg_electric(-p_gen, w_c, mg.loss_copper_w_per_nm2, mg.loss_iron_w_s,
+                                                 mg.loss_constant_w)
+                            if p_el_g < best:
+                                best = p_el_g
+                                g_rec = g
+                                p_in = p_g
+                                w_g = w_c
+                    if g_rec >= 0:
                         p_mg, p_el, p_dc, p_batt, i_b, on = hybrid_power(
                             -p_in * c2_eta, w_g, True, soc, tau, u0, mg, bat)
                         if p_dc < 0.0:

@@ -266,7 +266,7 @@ class DieselPowertrain:
     input_torque_max_nm: float
     aux_power_w: float  # constant auxiliary power P_aux,c on each engine (its mechanical share)
     aux_cooling_share: float  # p_m of eq. (1): the share of the engine power the cooling takes
-    clutch_efficiency: float  # between the engine and the drive shaft (C1 of a hybrid, else 1)
+    clutch_efficiency: float  # clutch C between the engine and the drive shaft (a hybrid's C1)
     indicated_efficiency: float
     fuel_lhv_j_kg: float
     displacement_m3: float
@@ -288,7 +288,8 @@ class DieselPowertrain:
 
     @classmethod
     def of(cls, vehicle):
-        return cls(**cls.fields_of(vehicle, pack_vehicle(vehicle), vehicle.engine.aux_const_w, 1.0))
+        return cls(**cls.fields_of(vehicle, pack_vehicle(vehicle), vehicle.engine.aux_const_w,
+                                         vehicle.clutch_efficiency))
 
     @staticmethod
     def fields_of(diesel, packed, aux_power_w, clutch_efficiency):
@@ -851,7 +852,7 @@ class ParallelHybrid(DieselPowertrain):
         """Fuel rate of one engine running for what the M/G leaves + s x chemical power [kg/s]."""
         engine_shaft_w = shaft_power_w - self.clutch_mg.shaft_side_w(mg_power_w)
         fuel = self.engine_fuel_rate_kg_s(speed_rad_s, self.engine_power_w(engine_shaft_w))
-        battery_w = self.dc_link(mg_power_w, speed_rad_s, True)[2]
+        battery_w = self.dc_link(mg_power_w, speed_rad_s, mg_power_w != 0.0)[2]  # at zero C2 is open
         return fuel + s_kg_j * ocv_v * self.battery.current_a(battery_w, ocv_v)
 
     def ecms_marginal_point_w(self, speed_rad_s, dc_factor, fuel_price_kg_j, ocv_v, s_kg_j):
@@ -960,7 +961,7 @@ class ParallelHybrid(DieselPowertrain):
         most_charging, most_discharging = self.battery.terminal_power_range_w(soc, ocv, duration_s)
         limit = self.mg.power_limit_w(speed_rad_s)
         mg_power = clamp(mg_request_w, -limit, limit) if coupled else 0.0
-        turning = coupled
+        turning = coupled and mg_power != 0.0  # C2 closes only for a non-zero power: no idle no-load loss
         electric, dc, battery = self.dc_link(mg_power, speed_rad_s, turning)
         if not most_charging <= battery <= most_discharging:
             if battery > most_discharging:
@@ -987,7 +988,7 @@ class ParallelHybrid(DieselPowertrain):
         if demand.pulling:
             return self.traction_phase(demand, soc, boost)
         if demand.wheel_force_n < 0.0 and demand.v_step_start_m_s > 0.0:
-            gear = self.recuperation_gear(demand.v_step_start_m_s)
+            gear = self.recuperation_gear(demand, boost)
             if gear is not None:
                 return self.recuperation_phase(demand, gear, soc, boost)
         return self.decoupled_phase(demand, soc)
@@ -1006,6 +1007,13 @@ class ParallelHybrid(DieselPowertrain):
             mg_request = -min(-mg_request, max(self.spare_shaft_power_w(speed, shaft_power), 0.0))
         flows, mg_delivered = self.share_on_the_shaft(mg_request, speed, soc, tau)
         engine_shaft_power = shaft_power - mg_delivered
+        if flows.mg_power_w < 0.0 and self.spare_shaft_power_w(speed, engine_shaft_power) < 0.0:
+            # the battery window made the M/G charge (SOC floor) beyond what the engine can spare on top
+            # of the traction: ask for what it spares only (zero: C2 opens, the battery feeds the
+            # auxiliaries within its window if it can)
+            flows, mg_delivered = self.share_on_the_shaft(-max(self.spare_shaft_power_w(speed, shaft_power), 0.0),
+                                                          speed, soc, tau)
+            engine_shaft_power = shaft_power - self.clutch_mg.shaft_side_w(flows.mg_power_w)
         if flows.mg_power_w == 0.0:
             mode = MODE_ENGINE
         elif engine_shaft_power <= 0.0:
@@ -1023,27 +1031,42 @@ class ParallelHybrid(DieselPowertrain):
             return self.time_shared_with_pure_electric(cost, speed, shaft_power, pure_share, tau)
         return cost
 
-    def recuperation_gear(self, v_m_s):
-        """The gear the part-load schedule holds while the train slows (the gearbox's own control),
-        if the M/G can brake through it: locked, within the M/G's speed. Else None."""
-        gear = self.gear_from_rest(v_m_s, self.upshift_part_rad_s)
-        speed = self.turbine_speed_rad_s(gear, v_m_s)
-        if self.in_converter(gear, speed) or speed > self.mg.speed_max_rad_s:
-            return None
-        return gear
+    def recuperation_braking_power_w(self, demand, gear, boost):
+        """Braking power one unit's gear ``gear`` passes to the gearbox input at the phase's mean
+        speed: after axle gear and gears, within the input torque limit; x in (1, 2] passes the
+        share 2 - x of it (the SOC balance on a long descent)."""
+        wheel_power = -demand.wheel_force_n / self.n_units * demand.v_mean_m_s
+        speed = self.turbine_speed_rad_s(gear, demand.v_mean_m_s)
+        power = min(wheel_power * self.gears[gear].efficiency, self.input_torque_max_nm * speed)
+        return power * max(2.0 - boost, 0.0) if boost > 1.0 else power
+
+    def recuperation_gear(self, demand, boost=0.0):
+        """The gear that recuperates the most (a controller choosing the gear while braking): the
+        largest generated M/G terminal power within the gearbox input torque limit and the M/G's
+        torque, power and speed limits, at the phase's mean speed; among the gears locked and within
+        the M/G's speed at the step-start speed; the lowest on a tie. None if no gear generates."""
+        best, best_gear = 0.0, None
+        for gear in range(len(self.gears)):
+            start_speed = self.turbine_speed_rad_s(gear, demand.v_step_start_m_s)
+            speed = self.turbine_speed_rad_s(gear, demand.v_mean_m_s)
+            if self.in_converter(gear, start_speed) or start_speed > self.mg.speed_max_rad_s or speed <= 0.0:
+                continue
+            generated = min(self.clutch_mg.machine_side_w(-self.recuperation_braking_power_w(demand, gear, boost)),
+                            0.0)
+            generated = max(generated, -self.mg.power_limit_w(speed))
+            electric = self.mg.electric_power_w(generated, speed)
+            if electric < best:
+                best, best_gear = electric, gear
+        return best_gear
 
     def recuperation_phase(self, demand, gear, soc, boost=0.0):
-        """Mode 6: the M/G takes the braking power at the gearbox input, after axle gear and gears,
-        within the input torque limit; the friction brake takes the rest. The M/G never takes more
-        than the brake gives: where it must generate more for the auxiliaries (SOC floor), the
-        engine closes C1 and supplies the difference. A boosting factor x in (1, 2] recuperates only
-        the share 2 - x (the SOC balance on a long descent)."""
-        tau, v_mean = demand.duration_s, demand.v_mean_m_s
-        speed = self.turbine_speed_rad_s(gear, v_mean)  # at the phase's mean speed, like traction
-        wheel_power = -demand.wheel_force_n / self.n_units * v_mean
-        braking_power = min(wheel_power * self.gears[gear].efficiency, self.input_torque_max_nm * speed)
-        if boost > 1.0:
-            braking_power *= max(2.0 - boost, 0.0)
+        """Mode 6: the M/G takes the braking power at the gearbox input
+        (:meth:`recuperation_braking_power_w`); the friction brake takes the rest. The M/G never takes
+        more than the brake gives: where it must generate more for the auxiliaries (SOC floor), the
+        engine closes C1 and supplies the difference."""
+        tau = demand.duration_s
+        speed = self.turbine_speed_rad_s(gear, demand.v_mean_m_s)  # at the phase's mean speed, like traction
+        braking_power = self.recuperation_braking_power_w(demand, gear, boost)
         flows, mg_delivered = self.share_on_the_shaft(-braking_power, speed, soc, tau)
         engine_shaft_power = -braking_power - mg_delivered
         if engine_shaft_power > 0.0:

@@ -63,6 +63,11 @@ class HydroMechanicVehicle(VehicleKind):
         The start-up torque converter of first gear.
     gearbox : Gearbox
         The gearbox and its shift schedule.
+    clutch_efficiency : float
+        Clutch C between the engine and the gearbox input (the hybrid's C1), a constant efficiency
+        [-]. The paper represents its clutches "by constant efficiency factors" (Sec. III) without a
+        value; 0.99 is assumed (a closed wet clutch's drag and pump losses, ~1 %) and is the same
+        model and value as the hybrid's C1, so diesel and hybrid compare like for like.
     name : str
         Name shown in results.
     """
@@ -87,10 +92,12 @@ class HydroMechanicVehicle(VehicleKind):
     converter: TorqueConverter
     gearbox: Gearbox
     name: str = "custom"
+    clutch_efficiency: float = 0.99
 
     def __post_init__(self):
         val.number("mass_kg", self.mass_kg, 1000.0, 1e7)
         val.number("rot_factor", self.rot_factor, 1.0, 2.0)
+        val.number("clutch_efficiency", self.clutch_efficiency, 0.01, 1.0)
         val.integer("n_units", self.n_units, 1, 20)
         val.number("driven_mass_kg", self.driven_mass_kg, 0.0, self.mass_kg, lo_open=True)
         val.number("adhesion_coefficient", self.adhesion_coefficient, 0.0, 1.0, lo_open=True)

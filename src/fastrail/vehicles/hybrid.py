@@ -73,6 +73,11 @@ class HybridVehicle(VehicleKind):
         if self.strategy not in STRATEGY_CODES:
             raise FastrailError(f"strategy = {self.strategy!r} is unknown; allowed: "
                                 + ", ".join(repr(k) for k in STRATEGY_CODES))
+        if self.motor_generator.clutch_engine_efficiency != self.diesel.clutch_efficiency:
+            # C1 is the diesel's clutch C: one model, so that diesel and hybrid compare like for like
+            raise FastrailError(
+                f"motor_generator.clutch_engine_efficiency = {self.motor_generator.clutch_engine_efficiency:g} must "
+                f"equal the diesel's clutch_efficiency = {self.diesel.clutch_efficiency:g} (C1 is its clutch C)")
         if self.motor_generator.speed_max_rpm < self.diesel.engine.max_speed_rpm:
             raise FastrailError(
                 f"motor_generator.speed_max_rpm = {self.motor_generator.speed_max_rpm:g} must reach the engine's "
