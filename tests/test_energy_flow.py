@@ -3,7 +3,6 @@ it must agree with, the journey as the sum of its parts, the HDF5 round trip, th
 
 import math
 
-import numpy as np
 import pytest
 
 import fastrail
@@ -116,6 +115,41 @@ def test_every_block_balances_within_a_tenth_of_a_percent(runs, kind):
     drive shaft does the wheel work F ds through the efficiencies, so no block of the account -- the
     transmission and the hybrid's braking path included -- leaves more than 0.1 % of its inputs."""
     vehicle, journey = runs[kind]
+    flow = journey.energy_flow()
+    for name, (resid, _) in flow.residuals().items():
+        (inputs,) = [total for n, total, _ in flow.blocks() if n == name]
+        assert abs(resid) <= BALANCE * abs(inputs), (name, resid, inputs)
+
+
+def _te_vehicle():
+    from fastrail.vehicles.resistance import Davis
+    curve = [(0.0, 120e3), (5.0, 118e3), (12.0, 100e3), (20.0, 60e3), (30.0, 40e3), (44.0, 27e3)]
+    return fastrail.TractiveEffortVehicle(mass_kg=90e3, rot_factor=1.07, effort_curve=curve, brake_decel_m_s2=0.8,
+                                          resistance=Davis(1600.0, 25.0, 5.5), efficiency=0.82,
+                                          regen_fraction=0.3, speed_max_m_s=44.0)
+
+
+@pytest.mark.parametrize("case", ["diesel time-optimal", "hybrid time-optimal", "hybrid-2 (braking optimised)",
+                                  "tractive-effort", "electric time-optimal"])
+def test_the_other_runs_balance_within_a_tenth_of_a_percent(case):
+    """The balance on the runs the fuel-optimised fixture leaves out: time-optimal runs (full load,
+    where the step-start force and the mean-speed engine point differ most), the hybrid with its braking
+    force optimised (Hybrid 2) and the tractive-effort vehicle."""
+    if case == "diesel time-optimal":
+        vehicle, journey = fastrail.load_vehicle("vt642"), None
+        journey = fastrail.time_optimal(vehicle, LINE)
+    elif case == "hybrid time-optimal":
+        vehicle = fastrail.load_vehicle("vt642-hybrid")
+        journey = fastrail.time_optimal(vehicle, LINE)
+    elif case == "hybrid-2 (braking optimised)":
+        vehicle = fastrail.load_vehicle("vt642-hybrid")
+        journey = fastrail.optimise(vehicle, LINE, n_jobs=1, optimise_braking=True)
+    elif case == "tractive-effort":
+        vehicle = _te_vehicle()
+        journey = fastrail.optimise(vehicle, LINE, n_jobs=1)
+    else:
+        vehicle = fastrail.load_vehicle("mireo-2")
+        journey = fastrail.time_optimal(vehicle, LINE)
     flow = journey.energy_flow()
     for name, (resid, _) in flow.residuals().items():
         (inputs,) = [total for n, total, _ in flow.blocks() if n == name]

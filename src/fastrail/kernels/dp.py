@@ -13,7 +13,7 @@ speed limit. Stages that share a static force share one row of fuel costs, compu
 whose inner loop is two loads, an add and a compare per transition.
 
 The vehicle model is the step kernels' (``kernels.section``): wheel force -> axle gear -> gearbox
-(ratio, efficiency) -> torque converter in first gear below lock-up -> engine with the auxiliaries
+(ratio, efficiency) -> torque converter in first gear below lock-up -> clutch C -> engine with the auxiliaries
 of eq. (1) and the Willans fuel map; the engine idles when the wheels ask for no force. The
 operating point of a transition is taken at its time-mean speed (v_j + v_k) / 2 (midpoint rule in
 time). The gear is the cheapest one able to give the force at that speed, with the engine between
@@ -65,7 +65,7 @@ def diesel_rate(f, v, body, eng, tr, kw, kf, av_t, ct_t, c_tr, c_trl):
             w_e = w_t
             t_p = t_t
         w_e = max(w_e, w_idle)
-        p_e = engine_power(t_p, w_e, eng)
+        p_e = engine_power(t_p / tr.clutch_efficiency, w_e, eng)  # through clutch C, as the step kernel
         rate = n_units * fuel_rate(eng, w_e, p_e)
         if rate < best:
             best = rate

@@ -127,7 +127,8 @@ class DieselModel:
 
     def engine_fuel_rate(self, w_e, t_pump):
         eng = self.eng
-        p_engine = (t_pump * w_e + eng.aux_power_w) / (1.0 - eng.aux_cooling_share)  # eq. (1)
+        # eq. (1), the gearbox input through clutch C
+        p_engine = (t_pump / self.tr.clutch_efficiency * w_e + eng.aux_power_w) / (1.0 - eng.aux_cooling_share)
         friction = (eng.friction_nm + eng.friction_nm_s_rad * w_e) * w_e
         return self.veh.n_units * eng.fuel_k_kg_j * (p_engine + friction)
 
