@@ -5,6 +5,7 @@ import numpy as np
 from fastrail.kernels.codes import ACCEL, BRAKE, CRUISE
 from fastrail.vehicles.components import RPM
 from fastrail.vehicles.conventional import SimpleVehicle
+from fastrail.vehicles.tractive_effort import TractiveEffortVehicle
 
 STOP_TOL_M = 0.5
 ENERGY_TOL = 0.005
@@ -45,7 +46,7 @@ def check_section(vehicle, section, res, target=None):
                  "engine_speed_rad_s", "engine_torque_nm"):
         assert np.all(np.isfinite(getattr(tr, name))), name
     assert np.isfinite(res.fuel_kg) and np.isfinite(res.energy_j)
-    regenerates = (isinstance(vehicle, SimpleVehicle) and vehicle.regen_fraction > 0.0) or (
+    regenerates = (isinstance(vehicle, (SimpleVehicle, TractiveEffortVehicle)) and vehicle.regen_fraction > 0.0) or (
         vehicle.is_electric and vehicle.regen_efficiency > 0.0)
     if not regenerates:
         assert res.energy_j >= 0.0  # only regeneration can make the net energy negative (downhill)
@@ -55,6 +56,10 @@ def check_section(vehicle, section, res, target=None):
         assert abs(res.time_s - target) <= TIME_TOL_S
     if isinstance(vehicle, SimpleVehicle):
         assert np.all(tr.traction_force_n <= vehicle.force_max_n * (1 + 1e-9))
+        return
+    if isinstance(vehicle, TractiveEffortVehicle):
+        # the kernel reads the curve from a resampled table: below its largest effort, never above
+        assert np.all(tr.traction_force_n <= max(f for _, f in vehicle.effort_curve) * (1 + 1e-9))
         return
     if vehicle.is_electric:
         check_electric(vehicle, section, res)

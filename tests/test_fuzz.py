@@ -21,6 +21,7 @@ from hypothesis import strategies as st
 
 import fastrail
 from fastrail import FastrailError
+from fastrail.solve.journey import slowest_time
 from conftest import simple_vehicle
 from invariants import check_section
 
@@ -51,7 +52,8 @@ def guard():
 
 @st.composite
 def lines(draw):
-    n = draw(st.integers(1, MAX_STATIONS))
+    # a line of one station (an error) only now and then: the rest reach the solvers
+    n = 1 if draw(st.integers(0, 19)) == 19 else draw(st.integers(2, MAX_STATIONS))
     gaps = draw(st.lists(st.floats(100.0, 30000.0), min_size=max(n - 1, 0), max_size=max(n - 1, 0)))
     stations = [0.0] + list(np.cumsum(gaps))
     end = stations[-1]
@@ -73,10 +75,50 @@ def lines(draw):
                 dwell_s=dwell, return_journey=draw(st.booleans()))
 
 
+def _mostly(draw, valid, invalid):
+    """A value from ``valid``, one time in ten from ``invalid`` (just outside the range)."""
+    # the rare branch on the larger integer: hypothesis starts from (and shrinks towards) small draws
+    return draw(invalid) if draw(st.integers(0, 9)) == 9 else draw(valid)
+
+
+@st.composite
+def tractive_effort_vehicles(draw):
+    """A tractive-effort vehicle: a falling F(v) curve of 2-8 points, one of the resistance laws;
+    each field now and then out of range (a speed order reversed, a negative effort or mass, an
+    efficiency above one)."""
+    n = draw(st.integers(2, 8))
+    speeds = [0.0] + sorted(draw(st.lists(st.floats(1.0, 60.0), min_size=n - 1, max_size=n - 1, unique=True)))
+    if draw(st.integers(0, 9)) == 9:
+        speeds = speeds[::-1]
+    f0 = _mostly(draw, st.floats(2e4, 3e5), st.floats(-1e3, 0.0))
+    efforts = [f0 / (1.0 + 0.2 * v) for v in speeds]
+    law = draw(st.sampled_from(["davis", "strahl", "wende"]))
+    if law == "davis":
+        resistance = fastrail.Davis(a_n=draw(st.floats(0.0, 5e3)), b_n_s_m=draw(st.floats(0.0, 100.0)),
+                                    c_n_s2_m2=draw(st.floats(0.0, 15.0)))
+    elif law == "strahl":
+        resistance = fastrail.Strahl(f0_permille=draw(st.floats(0.0, 5.0)), f2_permille=draw(st.floats(0.0, 10.0)))
+    else:
+        resistance = fastrail.Wende(base_resistance_permille=draw(st.floats(0.0, 5.0)),
+                                    rolling_resistance_permille=draw(st.floats(0.0, 3.0)),
+                                    air_resistance_permille=draw(st.floats(0.0, 2.0)),
+                                    traction_mass_share=draw(st.floats(0.2, 1.0)))
+    fields = dict(mass_kg=_mostly(draw, st.floats(2e4, 2e5), st.floats(-10.0, 999.0)),
+                  rot_factor=draw(st.floats(1.0, 1.2)), effort_curve=tuple(zip(speeds, efforts)),
+                  brake_decel_m_s2=_mostly(draw, st.floats(0.2, 1.5), st.floats(-0.1, 0.0)),
+                  resistance=resistance, efficiency=_mostly(draw, st.floats(0.3, 1.0), st.floats(1.0001, 1.5)),
+                  regen_fraction=draw(st.floats(0.0, 1.0)), speed_max_m_s=draw(st.floats(5.0, 60.0)))
+    return ("tractive-effort", None, fields, {}, {})
+
+
 @st.composite
 def vehicles(draw):
-    """The VT642 or a simple vehicle with some fields moved, now and then out of range."""
-    if draw(st.booleans()):
+    """The VT642, a simple or a tractive-effort vehicle with some fields moved, now and then out
+    of range."""
+    kind = draw(st.sampled_from(["hydro", "simple", "tractive-effort"]))
+    if kind == "tractive-effort":
+        return draw(tractive_effort_vehicles())
+    if kind == "hydro":
         base = fastrail.load_vehicle("vt642")
         changes = {}
         if draw(st.booleans()):
@@ -109,6 +151,8 @@ def build_vehicle(spec):
     kind, base, changes, engine, gearbox = spec
     if kind == "simple":
         return simple_vehicle(**changes)
+    if kind == "tractive-effort":
+        return fastrail.TractiveEffortVehicle(**changes)
     if engine:
         changes["engine"] = dataclasses.replace(base.engine, **engine)
     if gearbox:
@@ -139,7 +183,11 @@ def test_pipeline_never_crashes(tmp_path_factory, line, vehicle, reserve, p_va):
             return
         for sec, f, o in zip(trk.sections, fast.sections, opt.sections):
             check_section(veh, sec, f)
-            check_section(veh, sec, o, target=(1 + reserve) * f.time_s)
+            # the reserve's running time, or the slowest run the searches reach where that is
+            # sooner (a subsection too short or too slow to spend the whole reserve)
+            slowest = slowest_time(veh, sec, cap_s=(1 + reserve) * f.time_s)
+            target = (1 + reserve) * f.time_s if slowest is None else min((1 + reserve) * f.time_s, slowest)
+            check_section(veh, sec, o, target=target)
         check_section(veh, trk.sections[0], one)
         for j in (fast, opt):
             assert finite(j.fuel_l) and math.isfinite(j.time_s) and math.isfinite(j.energy_kwh)

@@ -137,3 +137,14 @@ def test_progress_bar_off_a_terminal(tmp_path, simple, capfd):
     assert capfd.readouterr().err == ""
     fastrail.sweep(simple, trk, {"reserve": [0.1, 0.2]}, store=tmp_path / "b.h5", n_jobs=1, progress=True)
     assert "2/2" in capfd.readouterr().err
+
+
+def test_a_vehicle_that_cannot_start_even_on_level_track_is_told_so():
+    """A starting force below the rolling resistance: the error names both forces, not an uphill of
+    "0.0 permille" (the fuzz found a line whose steepest piece rounds to zero)."""
+    trk = fastrail.Track(stations_m=[0.0, 1000.0], speed_limits=[(0.0, 1000.0, 20.0)],
+                         gradients=[(0.0, 500.0, 1e-5)], dwell_s=0.0)
+    veh = fastrail.load_vehicle("vt642").replace(adhesion_coefficient=0.001)
+    with pytest.raises(fastrail.InfeasibleError, match="cannot start even on level track: its starting force of "
+                                                       r"\d+ N is not above its rolling resistance of \d+ N"):
+        fastrail.time_optimal(veh, trk)

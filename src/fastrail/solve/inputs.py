@@ -107,9 +107,14 @@ def check_climbable(vehicle, section):
     sin_g = steepest / math.sqrt(1.0 + steepest * steepest)
     if f_start <= f_roll + vehicle.mass_kg * body.gravity_m_s2 * sin_g:
         x = float(section.grade_x_m[int(np.argmax(section.grade))])
+        if f_start <= f_roll:
+            raise InfeasibleError(
+                f"{section_label(section)}: the vehicle cannot start even on level track: its starting "
+                f"force of {f_start:.0f} N is not above its rolling resistance of {f_roll:.0f} N (raise the "
+                f"traction force or adhesion, or lower the mass or the resistance)")
         limit = (f_start - f_roll) / (vehicle.mass_kg * body.gravity_m_s2)
         raise InfeasibleError(
-            f"{section_label(section)}: the uphill of {1000 * steepest:.1f} permille from {x:.0f} m is too "
+            f"{section_label(section)}: the uphill of {1000 * steepest:.3g} permille from {x:.0f} m is too "
             f"steep for the vehicle to start on; gradients must stay below {1000 * limit:.1f} permille"
         )
 
