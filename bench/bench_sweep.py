@@ -45,6 +45,29 @@ print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0)
 """
 
 
+_END_TO_END = """
+import time
+t0 = time.perf_counter()
+import os, sys, tempfile, numpy as np, fastrail
+t_import = time.perf_counter() - t0
+grid = {{"reserve": np.linspace(0.02, 0.30, 10).tolist(), "vehicle.mass_kg": np.linspace(72000.0, 88000.0, 4).tolist()}}
+with tempfile.TemporaryDirectory() as tmp:
+    res = fastrail.sweep("{vehicle}", "maintalbahn", grid, store=os.path.join(tmp, "s.h5"), n_jobs=2, progress=False)
+assert res.ran == 40, res.failed
+print(t_import, time.perf_counter() - t0)
+"""
+
+
+def end_to_end_s(vehicle):
+    """Wall time of a 40-case sweep in a fresh interpreter on 2 workers, from the interpreter's
+    first line (imports, worker start and JIT-cache loading included; the cache itself warm), and
+    the import's share of it."""
+    out = subprocess.run([sys.executable, "-c", _END_TO_END.format(vehicle=vehicle)], capture_output=True, text=True,
+                         check=True)
+    t_import, total = (float(x) for x in out.stdout.split()[-2:])
+    return total, t_import
+
+
 def peak_rss_mib(n, n_jobs):
     out = subprocess.run([sys.executable, "-c", _MEM.format(jobs=n_jobs), str(n)], capture_output=True, text=True,
                          check=True)
@@ -70,6 +93,14 @@ def main(argv=None):
     res["hybrid1_journeys_per_s_1_job"] = rate(hybrid, nh, 1)
     res["hybrid1_journeys_per_s_2_jobs"] = rate(hybrid, nh, 2)
     res["hybrid1_scaling_2_vs_1"] = res["hybrid1_journeys_per_s_2_jobs"] / res["hybrid1_journeys_per_s_1_job"]
+    # end to end: 40 cases in a fresh process, against 40 x the warm per-journey time on 2 workers
+    for key, name, warm in (("diesel", "vt642", res["diesel_journeys_per_s_2_jobs"]),
+                            ("hybrid1", "vt642-hybrid", res["hybrid1_journeys_per_s_2_jobs"])):
+        total, t_import = end_to_end_s(name)
+        res[f"{key}_40_cases_end_to_end_s"] = total
+        res[f"{key}_40_cases_import_s"] = t_import
+        res[f"{key}_40_cases_warm_s"] = 40.0 / warm
+        res[f"{key}_end_to_end_vs_warm"] = total / (40.0 / warm)
     if not args.quick:
         res["peak_rss_mib_100_cases"] = peak_rss_mib(100, 2)
         res["peak_rss_mib_1000_cases"] = peak_rss_mib(1000, 2)
@@ -81,6 +112,10 @@ def main(argv=None):
     print(f"  Hybrid 1 journeys/s, 1 worker ................. {res['hybrid1_journeys_per_s_1_job']:7.1f}")
     print(f"  Hybrid 1 journeys/s, 2 workers ................ {res['hybrid1_journeys_per_s_2_jobs']:7.1f}")
     print(f"  Hybrid 1 scaling 2 vs 1 workers ............... {res['hybrid1_scaling_2_vs_1']:7.2f} x")
+    for key, label in (("diesel", "diesel  "), ("hybrid1", "Hybrid 1")):
+        print(f"  {label} 40 cases end to end (fresh process) .. {res[key + '_40_cases_end_to_end_s']:7.2f} s"
+              f"  (import {res[key + '_40_cases_import_s']:.2f} s; 40 x warm = {res[key + '_40_cases_warm_s']:.2f} s;"
+              f" ratio {res[key + '_end_to_end_vs_warm']:.2f}, target <= 1.3)")
     if not args.quick:
         print(f"  peak RSS, 100 cases ........................... {res['peak_rss_mib_100_cases']:7.0f} MiB")
         print(f"  peak RSS, 1000 cases .......................... {res['peak_rss_mib_1000_cases']:7.0f} MiB")
