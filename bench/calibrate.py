@@ -182,6 +182,13 @@ def step_time(veh, trk):
     for v in (50, 70):
         alt = fastrail.time_optimal(veh, with_town_limit(trk, v))
         print(f"  built-up limit {v} km/h instead: {alt.time_s:.0f} s")
+    light = veh.replace(mass_kg=72000.0)
+    r72 = fastrail.time_optimal(light, trk)
+    eta72 = brentq(lambda e: fastrail.time_optimal(with_values(light, indicated_efficiency=e), trk).fuel_l
+                   - PAPER_FUEL_L, *RANGES["indicated_efficiency"], xtol=1e-4)
+    e72 = with_values(light, indicated_efficiency=eta72).engine
+    print(f"  mass 72 t instead of 88 t: {r72.time_s:.0f} s, {r72.fuel_l:.1f} l; 96.0 l would need indicated efficiency "
+          f"{eta72:.3f}, {full_load_bsfc_g_kwh(e72, 1500.0):.0f}-{full_load_bsfc_g_kwh(e72, 2100.0):.0f} g/kWh at full load")
     r = fastrail.time_optimal(veh, trk)
     print(f"  time-optimal: {r.time_s:.0f} s ({100 * (r.time_s / PAPER_TIME_S - 1):+.1f} % against {PAPER_TIME_S:.0f} s)"
           f", {r.fuel_l:.2f} l before (b)")
