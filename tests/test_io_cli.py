@@ -78,3 +78,9 @@ def test_console_script_paper_runs():
                        text=True, env=env, timeout=600)
     assert r.returncode == 0, r.stderr
     assert "Table I" in r.stdout and "(paper)" in r.stdout and "59.9" in r.stdout
+
+
+def test_python_dash_m_fastrail_is_the_command():
+    r = subprocess.run([sys.executable, "-m", "fastrail", "--help"], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert "paper" in r.stdout and "optimise" in r.stdout
