@@ -25,8 +25,9 @@ OK = 0
 STEP_CAP = 1  # the step cap was reached before the stop
 STALL = 2  # standing and unable to move off (gradient too steep)
 OVERRUN = 3  # ran past the stop (would be a planner bug; reported, never returned as a result)
+BRAKE_WEAK = 4  # braking curves ("curve" method): the brake cannot hold a descent below its limit
 STATUS_NAMES = {OK: "ok", STEP_CAP: "step cap reached", STALL: "stalled (cannot move off)",
-                OVERRUN: "ran past the stop"}
+                OVERRUN: "ran past the stop", BRAKE_WEAK: "the brake cannot hold a descent below its limit"}
 
 # search status
 SEARCH_OK = 0

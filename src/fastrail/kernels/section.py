@@ -23,7 +23,17 @@ import numpy as np
 
 from ._jit import jit, jit_inline
 from .families import FAMILY_HYBRID, FAMILY_HYDRO, family_of, has_effort_curve
-from .codes import ACCEL, BRAKE, COAST, CRUISE, OK, OVERRUN, SRC_BATTERY, SRC_GENSET, STALL, STEP_CAP
+from .codes import ACCEL, BRAKE, BRAKE_WEAK, COAST, CRUISE, OK, OVERRUN, SRC_BATTERY, SRC_GENSET, STALL, STEP_CAP
+from .braking import (
+    ON_CURVE_REL_TOL,
+    curve_chord,
+    curve_crossing,
+    curve_parts,
+    curve_w,
+    ensure_curves,
+    section_parts,
+    uses_curves,
+)
 from .layout import (
     NREC,
     REC_A,
@@ -157,12 +167,20 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
     de_fuel, de_speed = veh.genset_fuel_kg_s, veh.genset_speed_rad_s
     effort = veh.effort_force_n
     effort_on = has_effort_curve(veh)  # a compile-time constant, like the family
-    lim_x, lim_v, grd_x, grd_g, tgt_x, tgt_v, v_init = sec
+    lim_x, lim_v, grd_x, grd_g, tgt_x, tgt_v, v_init = section_parts(sec)
+    # braking curves from the real brake (kernels.braking): a compile-time constant of the section type
+    curve = uses_curves(sec)
+    cw, coff, cn, claw = curve_parts(sec)
     # derived once
     meff = body.rot_factor * body.mass_kg
     inv_meff = 1.0 / meff
     amax = body.accel_max_m_s2
     b = q * body.brake_decel_m_s2
+    c_h = claw[2] if curve else 1.0  # curve grid step [m]
+    c_inv_h = 1.0 / c_h
+    if curve and ensure_curves(sec, q, meff, body.mass_kg * body.gravity_m_s2, body.res_const_n,
+                               body.res_linear_n_s_m, body.res_quad_n_s2_m2) != 0:
+        return RunTotals(BRAKE_WEAK, 0.0, 0.0, 0.0, 0.0, 0, 0.0, soc0, 0.0)
     v_d = p_va * body.speed_max_m_s
     inv_1mpm = 1.0 / (1.0 - eng.aux_cooling_share)
     w_idle = eng.idle_speed_rad_s
@@ -305,7 +323,29 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
             if regime == BRAKE and s >= length:
                 arrived = True  # rounding put the last crawl a hair past the station
                 break
-            if regime == BRAKE:
+            if regime == BRAKE and curve:
+                # the lowest curve ahead (curves of one ODE never cross: it stays lowest to its target)
+                w_act = np.inf
+                for j in range(i_tgt, n_tgt):
+                    dx = tgt_x[j] - s
+                    if tgt_v[j] < v - EPS_V and (dx > EPS_X or (j == n_tgt - 1 and dx > 0.0)):
+                        wj = curve_w(s, tgt_x[j], cw, int(coff[j]), int(cn[j]), c_inv_h)
+                        if wj < w_act:
+                            w_act = wj
+                            j_act = j
+                final_crawl = j_act == n_tgt - 1 and tgt_x[j_act] - s < 1e-3
+                on_curve = False
+                if j_act >= 0:
+                    vt2 = tgt_v[j_act] * tgt_v[j_act]
+                    on_curve = v * v - vt2 >= (w_act - vt2) * (1.0 - ON_CURVE_REL_TOL)
+                    if on_curve:
+                        d_act = curve_chord(s, v, tau_rem, tgt_x[j_act], tgt_v[j_act], cw, int(coff[j_act]),
+                                            int(cn[j_act]), c_h, c_inv_h)
+                    elif final_crawl:
+                        d_act = (v * v - vt2) / (2.0 * (tgt_x[j_act] - s))
+                if j_act < 0 or not (on_curve or final_crawl):
+                    regime = CRUISE if s <= s_cr else COAST
+            elif regime == BRAKE:
                 for j in range(i_tgt, n_tgt):
                     dx = tgt_x[j] - s
                     # the stop stays a target however close: the last braking step may end a
@@ -357,7 +397,11 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
             else:
                 for j in range(i_tgt, n_tgt):
                     if tgt_x[j] > s + EPS_X:
-                        tx = _curve_crossing(s, v, a, b, tgt_x[j], tgt_v[j], tau)
+                        if curve:
+                            tx = curve_crossing(s, v, a, tau, tgt_x[j], tgt_v[j], cw, int(coff[j]), int(cn[j]), c_h,
+                                                c_inv_h)
+                        else:
+                            tx = _curve_crossing(s, v, a, b, tgt_x[j], tgt_v[j], tau)
                         if tx < tau:
                             tau = tx
                             ev = EV_CURVE

@@ -1,0 +1,319 @@
+"""Braking curves from the real brake (issue 14): built once, looked up and crossed in the step loop.
+
+The paper brakes at one constant deceleration b = q * brake_decel; its curves are parabolae. The
+``"curve"`` braking method instead integrates, for every braking target (each limit drop and the
+stop), the curve of the largest speed from which the train can still reach the target speed there,
+backward on a distance grid of CURVE_STEP_M from the target:
+
+    d(v^2)/d(-s) = 2 D(v, s),   D = (q F_b(v) + F_res(v, s) + F_grad(s)) / (k1 m),
+    F_b(v) = min(F_cap, P_cap / v)
+
+(:func:`decel_m_s2`; a law with F_cap = P_cap = 0 is the coasting curve, resistance and gradient
+only). The curve is stored as w = v^2 at the nodes x_j - k h and is linear in w between them, so a
+phase of constant acceleration (also linear in w over s) meets it where a linear gap changes sign:
+the crossing is exact within the grid cell (:func:`curve_crossing`), and time and fuel stay
+continuous in the search parameters. Braking along a curve runs the chord to the curve point the
+train reaches at the end of the step (:func:`curve_chord`): on the curve at every step end, within
+~1e-5 of it in between.
+
+Two solutions of the same ODE never cross, so the lowest curve ahead stays lowest until its target
+(the same rule as the paper's largest chord deceleration).
+
+The packed section of the method is the paper's 7 arrays plus CURVE_ARRAYS (``kernels.pack_braking``);
+:func:`section_parts` / :func:`curve_parts` / :func:`uses_curves` read either tuple, the last as a
+compile-time constant, so the paper's loop carries no curve code. The curves depend on q and the
+vehicle's mass and resistance: :func:`ensure_curves` rebuilds them in place when these change (the
+braking-force search of Hybrid 2), else does nothing.
+"""
+
+import math
+
+import numpy as np
+from numba.extending import overload
+
+from ._jit import jit, jit_inline
+
+CURVE_STEP_M = 1.0  # grid of the curves [m]: cell error of the linear-in-v^2 representation < 1e-6 relative
+NO_CURVE_W = 1e300  # v^2 "above every curve": before a curve's start (the train never runs that fast)
+V_TOP_MARGIN = 1.05  # a curve ends above this times the line's highest speed
+ON_CURVE_REL_TOL = 1e-4  # on the curve: v^2 - v_t^2 within this share of the curve's; the chord between
+#                          step ends departs from the curve by ~1e-5 of it where a gradient cuts a step
+
+# the extra arrays of a packed "curve" section, after the paper's 7
+CURVE_ARRAYS = ("curve_w", "curve_offset", "curve_nodes", "curve_law")
+N_SECTION = 7
+# curve_law layout: the brake (F_cap [N], P_cap [W]), the grid, and the key of the built tables
+LAW_F_CAP, LAW_P_CAP, LAW_STEP, LAW_V_TOP = 0, 1, 2, 3
+KEY_Q, KEY_MEFF, KEY_MASS_G, KEY_RC, KEY_RL, KEY_RQ = 4, 5, 6, 7, 8, 9
+# build status: 0 ok, 1 the brake cannot hold the line at a speed the train may run there
+ERR_STATUS, ERR_TARGET, ERR_X, ERR_V, ERR_GRADE = 10, 11, 12, 13, 14
+N_LAW = 15
+BUILD_OK = 0
+BUILD_BRAKE_WEAK = 1
+
+
+def uses_curves(sec):
+    """True for a packed section of the ``"curve"`` braking method (a compile-time constant in kernels)."""
+    return len(sec) > N_SECTION
+
+
+@overload(uses_curves, inline="always")
+def _uses_curves_compiled(sec):
+    flag = len(sec) > N_SECTION
+    return lambda sec: flag
+
+
+def section_parts(sec):
+    """The paper's 7 arrays of a packed section (either method)."""
+    return sec[0], sec[1], sec[2], sec[3], sec[4], sec[5], sec[6]
+
+
+@overload(section_parts, inline="always")
+def _section_parts_compiled(sec):
+    return lambda sec: (sec[0], sec[1], sec[2], sec[3], sec[4], sec[5], sec[6])
+
+
+def curve_parts(sec):
+    """(w, offsets, nodes, law) of a curve section; placeholders (never read) for the paper's."""
+    if len(sec) > N_SECTION:
+        return sec[7], sec[8], sec[9], sec[10]
+    return sec[6], sec[6], sec[6], sec[6]
+
+
+@overload(curve_parts, inline="always")
+def _curve_parts_compiled(sec):
+    if len(sec) > N_SECTION:
+        return lambda sec: (sec[7], sec[8], sec[9], sec[10])
+    return lambda sec: (sec[6], sec[6], sec[6], sec[6])
+
+
+@jit_inline
+def decel_m_s2(v, f_cap, p_cap, q, f_grad, cos_g, rc, rl, rq, inv_meff):
+    """Deceleration the law gives at speed ``v`` on a gradient of force ``f_grad`` (> 0 uphill)."""
+    f_b = f_cap if v * f_cap <= p_cap else p_cap / v
+    return (q * f_b + rc * cos_g + rl * v + rq * v * v + f_grad) * inv_meff
+
+
+@jit_inline
+def _limit_at(x, lim_x, lim_v):
+    i = 0
+    while i + 1 < lim_x.shape[0] and lim_x[i + 1] <= x:
+        i += 1
+    return lim_v[i]
+
+
+@jit
+def integrate_curve(x_end, v_end, h, f_cap, p_cap, q, mass_g, rc, rl, rq, inv_meff, grd_x, grd_g, lim_x, lim_v,
+                    v_top, w_out, off, cap):
+    """Integrate one curve backward from (x_end, v_end) into ``w_out[off:off + n]`` (v^2 at x_end - k h).
+
+    RK4 in w = v^2 over each cell, split where a gradient piece starts. The curve ends one node past
+    V_TOP_MARGIN * v_top or past the section start. Returns (n nodes, status, x, v, grade): status
+    BUILD_BRAKE_WEAK where the deceleration is not positive at a speed the train may run there (at
+    or below the limit), with the place.
+    """
+    w = v_end * v_end
+    w_out[off] = w
+    n = 1
+    w_stop = (V_TOP_MARGIN * v_top) ** 2
+    i_g = 0
+    while i_g + 1 < grd_x.shape[0] and grd_x[i_g + 1] < x_end:
+        i_g += 1
+    p = x_end
+    while n < cap:
+        p_cell = x_end - n * h
+        weak = False
+        while p > p_cell:
+            lo = max(p_cell, grd_x[i_g]) if i_g > 0 else p_cell
+            g = grd_g[i_g]
+            cos_g = 1.0 / math.sqrt(1.0 + g * g)
+            f_grad = mass_g * g * cos_g
+            span = p - lo
+            k1 = 2.0 * decel_m_s2(math.sqrt(w), f_cap, p_cap, q, f_grad, cos_g, rc, rl, rq, inv_meff)
+            if k1 <= 0.0:
+                weak = True
+                break
+            w2 = max(w + 0.5 * span * k1, 0.0)
+            k2 = 2.0 * decel_m_s2(math.sqrt(w2), f_cap, p_cap, q, f_grad, cos_g, rc, rl, rq, inv_meff)
+            w3 = max(w + 0.5 * span * k2, 0.0)
+            k3 = 2.0 * decel_m_s2(math.sqrt(w3), f_cap, p_cap, q, f_grad, cos_g, rc, rl, rq, inv_meff)
+            w4 = max(w + span * k3, 0.0)
+            k4 = 2.0 * decel_m_s2(math.sqrt(w4), f_cap, p_cap, q, f_grad, cos_g, rc, rl, rq, inv_meff)
+            w = w + span * (k1 + 2.0 * k2 + 2.0 * k3 + k4) / 6.0
+            p = lo
+            if i_g > 0 and p <= grd_x[i_g]:
+                i_g -= 1
+        if weak:
+            v = math.sqrt(w)
+            if v <= _limit_at(max(p, 0.0), lim_x, lim_v) + 1e-9:
+                return n, BUILD_BRAKE_WEAK, p, v, grd_g[i_g]
+            # faster than the limit here: the train is never on this part, the curve ends
+            w_out[off + n] = NO_CURVE_W
+            return n + 1, BUILD_OK, 0.0, 0.0, 0.0
+        w_out[off + n] = w
+        n += 1
+        if w > w_stop or p_cell < 0.0:
+            break
+    return n, BUILD_OK, 0.0, 0.0, 0.0
+
+
+@jit
+def build_curves(sec, q, meff, mass_g, rc, rl, rq):
+    """(Re)build every target's curve of a packed curve section in place for this q and vehicle body;
+    the key in the law array records what they were built for. Returns the build status."""
+    lim_x, lim_v, grd_x, grd_g, tgt_x, tgt_v, v_init = section_parts(sec)
+    cw, coff, cn, law = curve_parts(sec)
+    law[ERR_STATUS] = BUILD_OK
+    inv_meff = 1.0 / meff
+    n_tgt = tgt_x.shape[0]
+    for j in range(n_tgt):
+        off = int(coff[j])
+        cap = int(coff[j + 1]) - off
+        n, st, x, v, g = integrate_curve(tgt_x[j], tgt_v[j], law[LAW_STEP], law[LAW_F_CAP], law[LAW_P_CAP], q, mass_g,
+                                         rc, rl, rq, inv_meff, grd_x, grd_g, lim_x, lim_v, law[LAW_V_TOP], cw, off,
+                                         cap)
+        cn[j] = n
+        if st != BUILD_OK:
+            law[ERR_STATUS] = st
+            law[ERR_TARGET] = j
+            law[ERR_X] = x
+            law[ERR_V] = v
+            law[ERR_GRADE] = g
+            break
+    law[KEY_Q] = q
+    law[KEY_MEFF] = meff
+    law[KEY_MASS_G] = mass_g
+    law[KEY_RC] = rc
+    law[KEY_RL] = rl
+    law[KEY_RQ] = rq
+    return int(law[ERR_STATUS])
+
+
+@jit_inline
+def ensure_curves(sec, q, meff, mass_g, rc, rl, rq):
+    """The curves for this q and body, rebuilt only where the key differs. Returns the build status."""
+    law = curve_parts(sec)[3]
+    if (law[KEY_Q] == q and law[KEY_MEFF] == meff and law[KEY_MASS_G] == mass_g and law[KEY_RC] == rc
+            and law[KEY_RL] == rl and law[KEY_RQ] == rq):
+        return int(law[ERR_STATUS])
+    return build_curves(sec, q, meff, mass_g, rc, rl, rq)
+
+
+@jit_inline
+def curve_w(s, xj, cw, off, n, inv_h):
+    """v^2 of the curve of the target at ``xj`` at position ``s`` (NO_CURVE_W before its start)."""
+    kf = (xj - s) * inv_h
+    if kf < 0.0:
+        kf = 0.0
+    k = int(kf)
+    if k >= n - 1:
+        return NO_CURVE_W
+    w0 = cw[off + k]
+    return w0 + (cw[off + k + 1] - w0) * (kf - k)
+
+
+@jit_inline
+def curve_crossing(s, v, a, tau_max, xj, vj, cw, off, n, h, inv_h):
+    """Time at which a phase (s, v, a) meets the curve of target (xj, vj) before ``tau_max``, or inf.
+
+    In v^2 over s the phase, v^2 + 2 a (x - s), and the curve are both linear in each cell: the
+    first sign change of their gap, walked node by node over the phase's reach, is the exact
+    crossing. Only crossings at or before the target count.
+    """
+    w_here = curve_w(s, xj, cw, off, n, inv_h)
+    v2 = v * v
+    g_prev = w_here - v2
+    if g_prev <= 0.0:
+        return 0.0 if v > vj else np.inf
+    if a < 0.0 and v + a * tau_max < 0.0:
+        reach = -v2 / (2.0 * a)
+    else:
+        reach = v * tau_max + 0.5 * a * tau_max * tau_max
+    x_end = min(s + reach, xj)
+    x_first = xj - (n - 1) * h  # the curve's first node: none before it
+    if x_end < x_first:
+        return np.inf
+    # the curve falls along s: a phase that never gets as fast as the curve's end of the reach misses it
+    v2_max = max(v2, v2 + 2.0 * a * (x_end - s))
+    if v2_max < curve_w(x_end, xj, cw, off, n, inv_h):
+        return np.inf
+    k = int((xj - s) * inv_h)
+    x_prev = s
+    if k >= n - 1:
+        k = n - 1
+        x_prev = x_first
+        g_prev = cw[off + k] - (v2 + 2.0 * a * (x_prev - s))
+        if g_prev <= 0.0:
+            return _time_to(v, a, x_prev - s)
+        k -= 1
+    while k >= 0:
+        xn = xj - k * h
+        last = False
+        if xn >= x_end:
+            xn = x_end
+            last = True
+            gn = curve_w(xn, xj, cw, off, n, inv_h) - (v2 + 2.0 * a * (xn - s))
+        else:
+            gn = cw[off + k] - (v2 + 2.0 * a * (xn - s))
+        if xn > x_prev:
+            if gn <= 0.0:
+                xc = x_prev + (xn - x_prev) * g_prev / (g_prev - gn)
+                return _time_to(v, a, xc - s)
+            x_prev = xn
+            g_prev = gn
+        if last:
+            break
+        k -= 1
+    return np.inf
+
+
+@jit_inline
+def _time_to(v, a, d):
+    """Smallest tau >= 0 with v tau + a tau^2 / 2 = d, 0 for d <= 0, inf if never reached."""
+    if d <= 0.0:
+        return 0.0
+    disc = v * v + 2.0 * a * d
+    if disc < 0.0:
+        return np.inf
+    den = v + math.sqrt(disc)
+    if den <= 0.0:
+        return np.inf
+    return 2.0 * d / den
+
+
+@jit_inline
+def curve_chord(s, v, tau, xj, vj, cw, off, n, h, inv_h):
+    """Deceleration of the braking phase from (s, v) along the curve of target (xj, vj).
+
+    The chord that ends, after ``tau``, on the curve: u = s_e - s with 2 u / tau - v = V(s_e), found
+    cell by cell (the curve is linear in v^2 in each) and solved there in closed form. Where the
+    target is reached within ``tau`` the chord to the target itself (as the paper's).
+    """
+    dx = xj - s
+    if 2.0 * dx <= tau * (v + vj):
+        return (v * v - vj * vj) / (2.0 * dx)
+    k = int(dx * inv_h)
+    if k > n - 1:
+        k = n - 1
+    x_prev = s
+    w_prev = curve_w(s, xj, cw, off, n, inv_h)
+    xn = xj
+    wn = vj * vj
+    while k >= 0:
+        xn = xj - k * h
+        wn = cw[off + k]
+        if xn > x_prev:
+            lhs = 2.0 * (xn - s) / tau - v
+            if lhs >= 0.0 and lhs * lhs >= wn:
+                break
+            x_prev = xn
+            w_prev = wn
+        k -= 1
+    # in the cell [x_prev, xn] the curve is w = wn + 2 dk (xn - x)
+    dk = 0.0 if xn <= x_prev or w_prev >= NO_CURVE_W else (w_prev - wn) / (2.0 * (xn - x_prev))
+    c = wn + 2.0 * dk * (xn - s)
+    b_half = 0.5 * (v * tau - 0.5 * dk * tau * tau)
+    disc = b_half * b_half - 0.25 * (v * v - c) * tau * tau
+    u = b_half + math.sqrt(max(disc, 0.0))
+    v_e = 2.0 * u / tau - v
+    return (v - v_e) / tau

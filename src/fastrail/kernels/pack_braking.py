@@ -1,0 +1,95 @@
+"""Pack a section for a braking method: the paper's constant deceleration, or curves from the real brake.
+
+:func:`brake_law` is what the vehicle's brake can give at the wheel: a force cap F_cap [N] (the
+planner's full braking deceleration times the effective mass k1 m, as the paper's b) and a power cap
+P_cap [W] -- finite only for an all-electric brake (``ElectricVehicle(friction_brake=False)`` and
+the battery-electric vehicle built on it), whose force is then also capped by the electric brake's.
+:func:`packed_section` adds the curve tables of ``kernels.braking`` to the paper's arrays and builds
+them for ``q``; a brake that cannot hold a descent below its limit is a FastrailError naming the
+place.
+"""
+
+import math
+
+import numpy as np
+
+from ..errors import FastrailError
+from .braking import (
+    BUILD_OK,
+    CURVE_STEP_M,
+    ERR_GRADE,
+    ERR_STATUS,
+    ERR_TARGET,
+    ERR_V,
+    ERR_X,
+    KEY_Q,
+    LAW_F_CAP,
+    LAW_P_CAP,
+    LAW_STEP,
+    LAW_V_TOP,
+    N_LAW,
+    build_curves,
+)
+from .pack import pack_section, pack_vehicle
+
+BRAKING_METHODS = ("paper", "curve")
+
+
+def check_braking(braking):
+    """The braking method, or a FastrailError naming the allowed ones."""
+    if braking not in BRAKING_METHODS:
+        raise FastrailError(f"braking must be one of {', '.join(repr(m) for m in BRAKING_METHODS)}, got {braking!r}")
+    return braking
+
+
+def brake_law(vehicle):
+    """(F_cap [N], P_cap [W]) of the vehicle's brake at the wheel (module docstring)."""
+    from ..vehicles.electric import ElectricVehicle
+
+    ev = vehicle.as_electric() if hasattr(vehicle, "as_electric") else vehicle
+    body = pack_vehicle(vehicle).body
+    meff = body.rot_factor * body.mass_kg
+    if isinstance(ev, ElectricVehicle):
+        f_cap = ev.brake_decel_m_s2 * meff
+        if not ev.friction_brake:
+            f_reg = math.inf if ev.regen_force_max_n is None else ev.regen_force_max_n
+            p_reg = math.inf if ev.regen_power_max_w is None else ev.regen_power_max_w
+            return min(f_cap, f_reg), p_reg
+        return f_cap, math.inf
+    return body.brake_decel_m_s2 * meff, math.inf
+
+
+def packed_section(section, vehicle, braking="paper", q=1.0):
+    """The kernel tuple of ``section`` for ``braking``: :func:`fastrail.kernels.pack.pack_section` for
+    ``"paper"``; for ``"curve"`` that plus the curve tables, built for ``vehicle`` at ``q``."""
+    base = pack_section(section)
+    if check_braking(braking) == "paper":
+        return base
+    f_cap, p_cap = brake_law(vehicle)
+    tgt_x = base[4]
+    h = CURVE_STEP_M
+    caps = np.floor(np.maximum(tgt_x, 0.0) / h).astype(np.int64) + 3
+    offsets = np.concatenate([[0], np.cumsum(caps)]).astype(np.float64)
+    law = np.full(N_LAW, np.nan)
+    law[LAW_F_CAP], law[LAW_P_CAP], law[LAW_STEP] = f_cap, p_cap, h
+    law[LAW_V_TOP] = max(float(np.max(base[1])), float(base[6][0]))
+    sec = (*base, np.zeros(int(offsets[-1])), offsets, np.zeros(tgt_x.shape[0]), law)
+    body = pack_vehicle(vehicle).body
+    status = build_curves(sec, float(q), body.rot_factor * body.mass_kg, body.mass_kg * body.gravity_m_s2,
+                          body.res_const_n, body.res_linear_n_s_m, body.res_quad_n_s2_m2)
+    if status != BUILD_OK:
+        raise_brake_weak(section, law)
+    assert law[KEY_Q] == q
+    return sec
+
+
+def raise_brake_weak(section, law):
+    """The FastrailError of a curve build that failed: the brake cannot hold the line there."""
+    j = int(law[ERR_TARGET])
+    what = "the stop" if j == len(section.target_x_m) - 1 else (
+        f"the {section.target_v_m_s[j] * 3.6:.0f} km/h limit at {section.target_x_m[j]:.0f} m")
+    raise FastrailError(
+        f"subsection {section.origin} - {section.destination}: braking for {what}, the brake cannot hold the "
+        f"train at {law[ERR_V] * 3.6:.1f} km/h on the {law[ERR_GRADE] * 100:+.2f} % gradient at "
+        f"{law[ERR_X]:.0f} m from {section.origin} (brake force and resistance below the downhill force; "
+        f"status {int(law[ERR_STATUS])}): lower the limit there or give the vehicle a stronger brake")
