@@ -31,7 +31,8 @@ import numpy as np
 from .. import validation as val
 from ..errors import FastrailError, InfeasibleError
 from ..kernels.codes import OK, SEARCH_OK
-from ..kernels.pack import max_steps_for, pack_limits, pack_section, pack_vehicle
+from ..kernels.pack import max_steps_for, pack_limits, pack_vehicle
+from ..kernels.pack_braking import packed_section
 from ..kernels.search import fuel_at
 from ..kernels.section import NO_COAST, run
 from .energy_management import with_strategy
@@ -306,12 +307,13 @@ def _min_time_runs(vehicle, track, q, settings):
     pack it (a hybrid with its M/G on: the clutch losses make it a little slower than diesel-
     driven). At the minimum time the only run is p_va = 1 without coasting (for a hybrid with x
     balanced), so no p_va search is needed."""
-    veh = pack_vehicle(vehicle.planning_vehicle())
+    veh_of = vehicle.planning_vehicle()
+    veh = pack_vehicle(veh_of)
     hybrid = vehicle.hybrid_active
     soc0 = vehicle.battery.soc_start if hybrid else 0.5
     times, fuel = [], []
     for sec in track.sections:
-        psec, ms = pack_section(sec), max_steps_for(sec)
+        psec, ms = packed_section(sec, veh_of, settings.braking, q), max_steps_for(sec)
         r = run(veh, psec, sec.length_m, 1.0, NO_COAST, q, 0.0, soc0, ms)
         st, t = r.status, r.time_s
         if st != OK:

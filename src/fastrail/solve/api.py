@@ -18,7 +18,8 @@ from ..kernels.codes import (
     SEARCH_OK,
     SEARCH_TIME_JUMP,
 )
-from ..kernels.pack import max_steps_for, pack_limits, pack_section, pack_vehicle
+from ..kernels.pack import max_steps_for, pack_limits, pack_vehicle
+from ..kernels.pack_braking import check_braking, packed_section
 from ..kernels.search import solve_cruise_end
 from ..kernels.section import NO_COAST
 from .inputs import check_reserve, allocation_name, as_settings, as_track, as_vehicle, check_climbable, check_n_jobs, check_p_va, check_x_q, on_line, section_label, validate_journey
@@ -28,7 +29,14 @@ from .sections import battery_sections, section_result
 from .journey import journey_of, make_journey, optimised_sections, running_time_targets, uniform_targets
 
 
-def evaluate_section(vehicle, track, index, p_va, target_time_s=None, x=0.0, q=1.0, settings=None):
+def with_braking(settings, braking):
+    """``settings`` with the braking method ``braking`` ("paper" or "curve"; None keeps the settings')."""
+    if braking is None:
+        return settings
+    return dataclasses.replace(settings, braking=check_braking(braking))
+
+
+def evaluate_section(vehicle, track, index, p_va, target_time_s=None, x=0.0, q=1.0, settings=None, braking=None):
     """One planner evaluation of subsection ``index`` (0-based, journey order).
 
     With ``target_time_s`` the cruise end s_cr is found by bisection so that the running time
@@ -53,13 +61,15 @@ def evaluate_section(vehicle, track, index, p_va, target_time_s=None, x=0.0, q=1
         Braking-force factor in (0, 1]: F_b = q F_b,max [-].
     settings : SearchSettings, optional
         Tolerances of the bisection (default ``SearchSettings()``).
+    braking : str, optional
+        Braking method, ``"paper"`` or ``"curve"`` (``SearchSettings.braking``); None: the settings'.
 
     Returns
     -------
     SectionResult
     """
     vehicle, track = as_vehicle(vehicle), as_track(track)
-    settings = as_settings(settings)
+    settings = with_braking(as_settings(settings), braking)
     n = len(track.sections)
     index = val.integer("index", index, 0, n - 1)
     p_va = check_p_va(p_va)
@@ -68,9 +78,9 @@ def evaluate_section(vehicle, track, index, p_va, target_time_s=None, x=0.0, q=1
     vehicle = on_line(vehicle, track)
     check_climbable(vehicle, section)
     if target_time_s is None:
-        return section_result(vehicle, section, p_va, NO_COAST, q, None, x=x)
+        return section_result(vehicle, section, p_va, NO_COAST, q, None, x=x, braking=settings.braking)
     target = val.number("target_time_s", target_time_s, 0.0, 1e7, lo_open=True)
-    veh, psec = pack_vehicle(vehicle), pack_section(section)
+    veh, psec = pack_vehicle(vehicle), packed_section(section, vehicle, settings.braking, q)
     r = solve_cruise_end(veh, psec, section.length_m, p_va, q, target, pack_limits(settings, max_steps_for(section)))
     st, s_cr, t, sims = r.status, r.s_cr_m, r.time_s, r.simulations
     if st == SEARCH_INFEASIBLE:
@@ -90,10 +100,10 @@ def evaluate_section(vehicle, track, index, p_va, target_time_s=None, x=0.0, q=1
         )
     if st != SEARCH_OK:
         raise SimulationError(f"{section_label(section)}: simulation failed while solving s_cr")
-    return section_result(vehicle, section, p_va, s_cr, q, target, simulations=sims, x=x)
+    return section_result(vehicle, section, p_va, s_cr, q, target, simulations=sims, x=x, braking=settings.braking)
 
 
-def time_optimal(vehicle, track, q=1.0):
+def time_optimal(vehicle, track, q=1.0, braking="paper"):
     """Time-optimal journey: full traction, cruise at the limit, full braking, no coasting.
 
     A hybrid's time-optimal run is purely diesel-driven (M/G off), as in the paper.
@@ -106,6 +116,9 @@ def time_optimal(vehicle, track, q=1.0):
         The line, or a built-in name / TOML path for :func:`load_track`.
     q : float
         Braking-force factor in (0, 1]: F_b = q F_b,max [-].
+    braking : str
+        Braking method: ``"paper"`` (constant deceleration q * brake_decel) or ``"curve"`` (braking
+        curves from the real brake, resistance and gradient; ``SearchSettings.braking``).
 
     Returns
     -------
@@ -113,20 +126,22 @@ def time_optimal(vehicle, track, q=1.0):
     """
     vehicle, track = as_vehicle(vehicle), as_track(track)
     q = val.number("q", q, 0.0, 1.0, lo_open=True)
+    braking = check_braking(braking)
     vehicle = validate_journey(vehicle, track)
+    settings_d = {"q": q} if braking == "paper" else {"q": q, "braking": braking}
     if vehicle.runs_on_battery:
         rows = [(sec, 1.0, NO_COAST, q, None, 1) for sec in track.sections]
-        sections, dwell_j = battery_sections(vehicle, rows)
-        return make_journey("time-optimal", vehicle, track, sections, {"q": q}, dwell_energy_j=dwell_j)
+        sections, dwell_j = battery_sections(vehicle, rows, braking)
+        return make_journey("time-optimal", vehicle, track, sections, settings_d, dwell_energy_j=dwell_j)
     # a hybrid's time-optimal run is purely diesel-driven (the paper's 97.6 l row): M/G off
     run_as = vehicle.fastest_vehicle()
-    sections = [section_result(run_as, sec, 1.0, NO_COAST, q, None) for sec in track.sections]
-    return make_journey("time-optimal", vehicle, track, sections, {"q": q}, standing_vehicle=run_as)
+    sections = [section_result(run_as, sec, 1.0, NO_COAST, q, None, braking=braking) for sec in track.sections]
+    return make_journey("time-optimal", vehicle, track, sections, settings_d, standing_vehicle=run_as)
 
 
 def optimise(vehicle, track, reserve=0.10, n_jobs=2, settings=None, q=1.0, optimise_braking=False,
              running_times_s=None, allocation="uniform", total_time_s=None, windows=None,
-             strategy="constant", soc_balance="subsection"):
+             strategy="constant", soc_balance="subsection", braking=None):
     """Fuel-optimised journey: every subsection gets its time-optimal running time x (1 + reserve).
 
     Per subsection the cruise end s_cr is found by bisection to meet the time and the desired-
@@ -176,6 +191,8 @@ def optimise(vehicle, track, reserve=0.10, n_jobs=2, settings=None, q=1.0, optim
         ``"journey"`` (one strategy parameter for the whole journey, SOC carried from subsection
         to subsection and balanced at the journey's end; trajectories from the per-subsection
         optimisation).
+    braking : str, optional
+        Braking method, ``"paper"`` or ``"curve"`` (``SearchSettings.braking``); None: the settings'.
 
     Returns
     -------
@@ -185,7 +202,7 @@ def optimise(vehicle, track, reserve=0.10, n_jobs=2, settings=None, q=1.0, optim
     vehicle = with_strategy(vehicle, strategy, soc_balance)
     reserve = check_reserve(reserve)
     n_jobs = check_n_jobs(n_jobs)
-    settings = as_settings(settings)
+    settings = with_braking(as_settings(settings), braking)
     q = val.number("q", q, 0.0, 1.0, lo_open=True)
     if not isinstance(optimise_braking, bool):
         raise FastrailError(f"optimise_braking must be True or False, got {optimise_braking!r}")
@@ -200,7 +217,7 @@ def optimise(vehicle, track, reserve=0.10, n_jobs=2, settings=None, q=1.0, optim
                              running_times_s=running_times_s, soc_balance=soc_balance).optimal
     targets = running_time_targets(vehicle, track, reserve, q, running_times_s, settings)
     if total_time_s is not None:
-        targets = uniform_targets(vehicle, track, total_time_s, q)
+        targets = uniform_targets(vehicle, track, total_time_s, q, settings)
     sections, record, _ = optimised_sections(vehicle, track, targets, n_jobs, q, optimise_braking, settings,
                                              soc_balance)
     settings_d = {"reserve": reserve, "q": q, "optimise_braking": optimise_braking, "allocation": "uniform",

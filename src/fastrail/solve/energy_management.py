@@ -30,7 +30,8 @@ from ..kernels.codes import OK
 from ..errors import FastrailError, InfeasibleError, SimulationError
 from ..vehicles.hybrid import STRATEGY_CODES
 from ..kernels.section import run
-from ..kernels.pack import max_steps_for, pack_section, pack_vehicle
+from ..kernels.pack import max_steps_for, pack_vehicle
+from ..kernels.pack_braking import packed_section
 
 STRATEGIES = tuple(STRATEGY_CODES)
 SOC_BALANCES = ("subsection", "journey")
@@ -92,7 +93,8 @@ def balance_journey(vehicle, items, rows, settings):
         ``soc_tol`` and ``max_iter`` are used.
     """
     veh = pack_vehicle(vehicle)
-    plan = [(sec, pack_section(sec), row.p_va, row.s_cr_m, row.q) for (sec, _), row in zip(items, rows)]
+    plan = [(sec, packed_section(sec, vehicle, settings.braking, row.q), row.p_va, row.s_cr_m, row.q)
+            for (sec, _), row in zip(items, rows)]
     soc0 = vehicle.battery.soc_start
     tol = settings.soc_tol
     n = len(plan)

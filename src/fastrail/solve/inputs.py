@@ -13,6 +13,7 @@ from ..kernels.params import SIMPLE, family_name
 from ..kernels.pack import pack_vehicle
 from ..track import Track
 from ..vehicles.base import VehicleKind
+from ..kernels.pack_braking import check_braking
 
 
 @dataclass(frozen=True)
@@ -35,6 +36,10 @@ class SearchSettings:
         Width of the final golden-section bracket on q (Hybrid 2) [-].
     soc_tol : float
         The search on x stops when |SOC_end - SOC_start| <= this [-].
+    braking : str
+        Braking method of the planner: ``"paper"`` -- one constant deceleration q * brake_decel
+        (the paper's; its results bit for bit) -- or ``"curve"`` -- braking curves integrated from
+        the real brake (force and power caps, q), resistance and gradient (``fastrail.kernels.braking``).
     """
 
     p_tol: float = 1e-4
@@ -44,6 +49,7 @@ class SearchSettings:
     p_floor: float = 0.05
     q_tol: float = 1e-3
     soc_tol: float = 1e-5
+    braking: str = "paper"
 
     def __post_init__(self):
         val.number("settings.p_tol", self.p_tol, 1e-9, 0.1)
@@ -53,6 +59,7 @@ class SearchSettings:
         val.number("settings.s_cr_tol_m", self.s_cr_tol_m, 1e-12, 100.0)
         val.integer("settings.max_iter", self.max_iter, 5, 10_000)
         val.number("settings.p_floor", self.p_floor, 0.001, 0.9)
+        check_braking(self.braking)
 
 DEFAULT_SETTINGS = SearchSettings()
 

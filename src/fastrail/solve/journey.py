@@ -18,7 +18,8 @@ from ..kernels.codes import (
     SEARCH_SOC_LOW,
     SEARCH_TIME_JUMP,
 )
-from ..kernels.pack import max_steps_for, pack_section, pack_vehicle
+from ..kernels.pack import max_steps_for, pack_vehicle
+from ..kernels.pack_braking import packed_section
 from ..kernels.section import NO_COAST, run
 from ..results import JourneyResult
 from .inputs import as_settings, section_label
@@ -76,7 +77,8 @@ def slowest_time(vehicle, section, q=1.0, settings=None, cap_s=None):
     running time is fixed at (almost) the time-optimal one, and no reserve can stretch it.
     """
     steps = max_steps_for(section) if cap_s is None else min(max_steps_for(section), int(cap_s) + 2)
-    st, t = run(pack_vehicle(vehicle.planning_vehicle()), pack_section(section), section.length_m,
+    plan = vehicle.planning_vehicle()
+    st, t = run(pack_vehicle(plan), packed_section(section, plan, as_settings(settings).braking, q), section.length_m,
                 as_settings(settings).p_floor, 0.0, q, 0.0, 0.5, steps)[:2]
     return float(t) if st == OK and (cap_s is None or t <= cap_s) else None
 
@@ -93,8 +95,10 @@ def reachable_targets(vehicle, track, targets, q=1.0, settings=None):
 
 def time_range_text(vehicle, section, q, settings):
     """"feasible range [fastest, slowest] s" of a subsection, for an infeasible running time."""
-    veh = pack_vehicle(vehicle.planning_vehicle())
-    st, t_min = run(veh, pack_section(section), section.length_m, 1.0, NO_COAST, q, 0.0, 0.5,
+    plan = vehicle.planning_vehicle()
+    veh = pack_vehicle(plan)
+    st, t_min = run(veh, packed_section(section, plan, as_settings(settings).braking, q), section.length_m, 1.0,
+                    NO_COAST, q, 0.0, 0.5,
                     max_steps_for(section))[:2]
     t_max = slowest_time(vehicle, section, q, settings)
     lo = f"{t_min:.2f}" if st == OK else "?"
@@ -122,7 +126,7 @@ def running_time_targets(vehicle, track, reserve=0.10, q=1.0, running_times_s=No
     """The running time of every subsection for :func:`optimise` [s]: the time-optimal time x
     (1 + ``reserve``) -- the diesel's for a hybrid, as in the paper -- at most the subsection's
     :func:`slowest_time`, or ``running_times_s`` (refused outside a subsection's feasible range)."""
-    fastest = fastest_rows(vehicle.timing_vehicle(), track, q)
+    fastest = fastest_rows(vehicle.timing_vehicle(), track, q, as_settings(settings).braking)
     if running_times_s is None:
         return reachable_targets(vehicle, track, [t * (1.0 + reserve) for t, _ in fastest], q, settings)
     times = val.array("running_times_s", running_times_s, 0.0, 1e7, lo_open=True)
@@ -170,17 +174,18 @@ def hybrid_settings(vehicle, soc_balance, journey):
         out.update(journey_x=journey["x"], journey_simulations=journey["simulations"])
     return out
 
-def uniform_targets(vehicle, track, total_time_s, q=1.0):
+def uniform_targets(vehicle, track, total_time_s, q=1.0, settings=None):
     """Running times with one common reserve so that they add up to ``total_time_s`` [s]."""
     timing_vehicle = vehicle.timing_vehicle()
-    fastest = [t for t, _ in fastest_rows(timing_vehicle, track, q)]
+    fastest = [t for t, _ in fastest_rows(timing_vehicle, track, q, as_settings(settings).braking)]
     t_min = sum(fastest)
     total = val.number("total_time_s", total_time_s, t_min, 1e8)
     targets = [t * total / t_min for t in fastest]
     tol = as_settings(None).time_tol_s
-    if any(slowest_time(vehicle, sec, q, cap_s=t - tol) is not None for sec, t in zip(track.sections, targets)):
+    if any(slowest_time(vehicle, sec, q, settings, cap_s=t - tol) is not None
+           for sec, t in zip(track.sections, targets)):
         # some subsection cannot run that slowly: the common reserve ends where the first one is spent
-        slow = [slowest_time(vehicle, sec, q) for sec in track.sections]
+        slow = [slowest_time(vehicle, sec, q, settings) for sec in track.sections]
         t_max = t_min * min(math.inf if s_ is None else s_ / t for s_, t in zip(slow, fastest))
         raise InfeasibleError(f"total_time_s = {total:.2f} s cannot be met with one common reserve: the feasible "
                               f"range is [{t_min:.2f}, {t_max:.2f}] s")
@@ -225,8 +230,9 @@ def optimised_sections(vehicle, track, targets, n_jobs, q, braking, settings, so
             x = 0.0  # Hybrid 2's search balances a battery that is not there (its x is a placeholder)
         plans.append((sec, p, s_cr, q_opt, target, sims, x, soc0))
     if vehicle.runs_on_battery:
-        sections, dwell_j = battery_sections(vehicle, [plan[:6] for plan in plans])
+        sections, dwell_j = battery_sections(vehicle, [plan[:6] for plan in plans], settings.braking)
         return sections, {"dwell_energy_j": dwell_j}, rows
-    sections = [section_result(vehicle, sec, p, s_cr, q_opt, target, simulations=sims, x=x, soc0=soc0)
+    sections = [section_result(vehicle, sec, p, s_cr, q_opt, target, simulations=sims, x=x, soc0=soc0,
+                               braking=settings.braking)
                 for sec, p, s_cr, q_opt, target, sims, x, soc0 in plans]
     return sections, journey, rows

@@ -20,7 +20,8 @@ from ..kernels.codes import (
     STATUS_NAMES,
     STEP_CAP,
 )
-from ..kernels.pack import max_steps_for, pack_limits, pack_section, pack_vehicle
+from ..kernels.pack import max_steps_for, pack_limits, pack_vehicle
+from ..kernels.pack_braking import packed_section
 from ..kernels.search import optimise_braking, optimise_section_fallback, optimise_section_paper
 from ..kernels.section import NO_COAST, run, simulate
 from ..results import SectionResult, Trajectory
@@ -86,9 +87,9 @@ def record_run(veh, psec, section, p_va, s_cr, q, x, soc0, electric=False, batte
     return r.time_s, r.cost, r.traction_work_j, r.braking_work_j, traj, r.soc_end, r.recuperated_j
 
 
-def section_result(vehicle, section, p_va, s_cr, q, target, simulations=1, x=0.0, soc0=None):
+def section_result(vehicle, section, p_va, s_cr, q, target, simulations=1, x=0.0, soc0=None, braking="paper"):
     veh = pack_vehicle(vehicle)
-    psec = pack_section(section)
+    psec = packed_section(section, vehicle, braking, q)
     battery = vehicle.has_battery
     if soc0 is None:
         soc0 = vehicle.battery.soc_start if battery else float("nan")
@@ -116,7 +117,7 @@ def section_result(vehicle, section, p_va, s_cr, q, target, simulations=1, x=0.0
         recuperated_j=float(e_rec), simulations=int(simulations), **extra,
     )
 
-def battery_sections(vehicle, rows):
+def battery_sections(vehicle, rows, braking="paper"):
     """A battery-electric journey's sections and dwell energy [J] from per-subsection plans ``rows`` =
     (section, p_va, s_cr, q, target, simulations): the SOC carried from run to run and through the dwell (the auxiliaries
     draw on the battery while standing), reset to ``battery.soc_start`` at each terminus (charged
@@ -134,7 +135,7 @@ def battery_sections(vehicle, rows):
         if sec.direction != prev_dir:
             soc = bat.soc_start  # charged at the terminus
         prev_dir = sec.direction
-        res = section_result(vehicle, sec, p, s_cr, q, target, simulations=sims, soc0=soc)
+        res = section_result(vehicle, sec, p, s_cr, q, target, simulations=sims, soc0=soc, braking=braking)
         tr = res.trajectory
         low = np.nonzero(np.append(tr.soc, res.soc_end) < bat.soc_min - 1e-12)[0]
         if low.size:
@@ -157,7 +158,7 @@ def battery_sections(vehicle, rows):
     return sections, dwell_j
 
 
-def fastest_rows(vehicle, track, q=1.0):
+def fastest_rows(vehicle, track, q=1.0, braking="paper"):
     """(running time [s], fuel [kg]) of every subsection's time-optimal run, without records.
 
     A hybrid's time-optimal run is purely diesel-driven.
@@ -166,7 +167,8 @@ def fastest_rows(vehicle, track, q=1.0):
     veh = pack_vehicle(run_as)
     rows = []
     for sec in track.sections:
-        r = run(veh, pack_section(sec), sec.length_m, 1.0, NO_COAST, q, 0.0, 0.5, max_steps_for(sec))
+        r = run(veh, packed_section(sec, run_as, braking, q), sec.length_m, 1.0, NO_COAST, q, 0.0, 0.5,
+                max_steps_for(sec))
         if r.status != OK:
             simulation_failed(sec, r.status, "the time-optimal run")
         rows.append((r.time_s, r.cost))
@@ -198,7 +200,7 @@ def optimise_chunk(vehicle, sections, targets, q, braking, settings, soc0=None, 
     goal = -1.0 if soc_goal is None else float(soc_goal)
     out = []
     for sec, target in zip(sections, targets):
-        psec, lim = pack_section(sec), pack_limits(settings, max_steps_for(sec))
+        psec, lim = packed_section(sec, vehicle, settings.braking, q), pack_limits(settings, max_steps_for(sec))
         if braking:
             r = optimise_braking(veh, psec, sec.length_m, target, soc0, lim, goal)
             q_opt = r.q
@@ -241,7 +243,8 @@ def carry_deficits(vehicle, sections, targets, rows, q, braking, settings):
             row = optimise_chunk(vehicle, [sec], [target], q, braking, settings, soc0=soc, soc_goal=start)[0]
         soc_starts.append(soc)
         if row.status == SEARCH_SOC_LOW:
-            r = run(veh, pack_section(sec), sec.length_m, row.p_va, row.s_cr_m, row.q, -1.0, soc, max_steps_for(sec))
+            r = run(veh, packed_section(sec, vehicle, settings.braking, row.q), sec.length_m, row.p_va, row.s_cr_m,
+                    row.q, -1.0, soc, max_steps_for(sec))
             deficits.append((sec.index, soc, float(r.soc_end)))
             row = row._replace(status=SEARCH_OK, x=-1.0, cost=float(r.cost))
             soc = float(r.soc_end)

@@ -93,6 +93,8 @@ from ..results import BATTERY_FIELDS, ELECTRIC_FIELDS, HYBRID_FIELDS, TRAJECTORY
 from ..vehicles.components import GRAVITY_M_S2, RPM
 from ..vehicles.conventional import HydroMechanicVehicle, SimpleVehicle
 from ..vehicles.tractive_effort import TractiveEffortVehicle
+from .twin_braking import ON_CURVE_REL_TOL as CURVE_ON_REL_TOL
+from .twin_braking import BrakingCurves
 
 # --- planner constants (the kernel's; a test checks that they are equal)
 EPS_X = 1e-6  # [m] positions closer than this are the same point
@@ -1307,8 +1309,10 @@ _ELECTRIC_POWERS = ("mg_power_w", "mg_electric_power_w", "dc_power_w", "battery_
 class Run:
     """The planner and the train, stepped through one section from rest to rest."""
 
-    def __init__(self, vehicle, section, p_va, s_cr, q, x=0.0, soc0=None):
+    def __init__(self, vehicle, section, p_va, s_cr, q, x=0.0, soc0=None, braking="paper"):
         self.train = train_model(vehicle)
+        # "curve": braking curves from the real brake (twin_braking); "paper": parabolae at b
+        self.curves = BrakingCurves(vehicle, section, q, self.train) if braking == "curve" else None
         self.powertrain = self.train.powertrain
         self.line = LineAhead(section)
         self.length_m = float(section.length_m)
@@ -1400,6 +1404,28 @@ class Run:
         powered = self.regime == CRUISE or (self.regime == ACCEL and self.departed)
         return powered and self.s_m <= self.s_cr_m and self.s_cr_m < self.length_m
 
+    def active_curve_target(self, time_left_s):
+        """The "curve" method's :meth:`active_braking_target`: (index, chord deceleration, on the curve)
+        of the lowest curve ahead; the deceleration is that of the chord to the curve point reached at
+        the step end (or, in the final crawl off the curve, to the stop)."""
+        best_j, best_w = -1, math.inf
+        s, v = self.s_m, self.v_m_s
+        for j, x, v_target in self.line.targets():
+            dx = x - s
+            if v_target < v - EPS_V and (dx > EPS_X or (j == self.line.stop_index and dx > 0.0)):
+                w = self.curves.w_at(j, x, s)
+                if w < best_w:
+                    best_j, best_w = j, w
+        if best_j < 0:
+            return -1, 0.0, False
+        x, v_t = self.line.target_x[best_j], self.line.target_v[best_j]
+        on_curve = v * v - v_t * v_t >= (best_w - v_t * v_t) * (1.0 - CURVE_ON_REL_TOL)
+        if on_curve:
+            return best_j, self.curves.chord_decel_m_s2(best_j, s, v, time_left_s, x, v_t), True
+        if best_j == self.line.stop_index and x - s < FINAL_CRAWL_M:
+            return best_j, (v * v - v_t * v_t) / (2.0 * (x - s)), False
+        return best_j, 0.0, False
+
     def active_braking_target(self):
         """(index, deceleration) of the target that needs the hardest braking from here.
 
@@ -1463,7 +1489,10 @@ class Run:
         else:
             for _j, x, v_target in self.line.targets():
                 if x > s + EPS_X:
-                    t_curve = braking_curve_crossing_s(s, v, a, self.b_m_s2, x, v_target, tau)
+                    if self.curves is not None:
+                        t_curve = self.curves.crossing_s(_j, s, v, a, tau, x, v_target)
+                    else:
+                        t_curve = braking_curve_crossing_s(s, v, a, self.b_m_s2, x, v_target, tau)
                     if t_curve < tau:
                         tau, event = t_curve, _CURVE_REACHED
             if a < 0.0 and v + a * tau < 0.0:
@@ -1543,7 +1572,13 @@ class Run:
             if self.regime == BRAKE and self.s_m >= self.length_m:
                 tally.arrived = True  # rounding put the last crawl a hair past the station
                 break
-            if self.regime == BRAKE:
+            if self.regime == BRAKE and self.curves is not None:
+                target_j, brake_decel, on_curve = self.active_curve_target(tally.time_left_s)
+                final_crawl = (target_j == self.line.stop_index
+                               and self.line.target_x[target_j] - self.s_m < FINAL_CRAWL_M)
+                if target_j < 0 or not (on_curve or final_crawl):
+                    self.regime = self.cruise_or_coast()
+            elif self.regime == BRAKE:
                 target_j, brake_decel = self.active_braking_target()
                 # keep braking only while on a braking curve (T3 once off it, e.g. a limit
                 # reached); not in the last millimetre before the stop, where d = v^2 / 2 dx is
@@ -1681,7 +1716,7 @@ def _record_of(rows, hybrid, electric=False, battery=False):
     return {name: np.array([row[name] for row in rows], dtype=np.float64) for name in fields}
 
 
-def simulate_reference(vehicle, section, p_va, s_cr, q=1.0, max_steps=None, x=0.0, soc0=None):
+def simulate_reference(vehicle, section, p_va, s_cr, q=1.0, max_steps=None, x=0.0, soc0=None, braking="paper"):
     """Simulate one section as ``kernels.section.simulate`` does; returns (totals, record).
 
     ``totals`` = (status, time [s], fuel [kg] of the vehicle (simple vehicle: energy [J]),
@@ -1691,10 +1726,11 @@ def simulate_reference(vehicle, section, p_va, s_cr, q=1.0, max_steps=None, x=0.
     float64 arrays. ``max_steps`` defaults to ``fastrail.kernels.pack.max_steps_for(section)``; ``x`` is
     the boosting factor of eq. (9) and ``soc0`` the starting SOC (the battery's ``soc_start`` by
     default); a vehicle without an active battery ignores ``x`` and returns ``soc0`` unchanged.
+    ``braking`` is the method: ``"paper"`` (constant deceleration) or ``"curve"`` (twin_braking).
     """
     if max_steps is None:
         max_steps = max_steps_for(section)
-    run = Run(vehicle, section, p_va, s_cr, q, x, soc0)
+    run = Run(vehicle, section, p_va, s_cr, q, x, soc0, braking)
     totals, rows = run.run(max_steps, keep_record=True)
     train = run.train
     return totals, _record_of(rows, train.is_hybrid, train.is_electric, train.is_electric and train.has_battery)

@@ -1,0 +1,201 @@
+"""Plain-Python twin of ``kernels.braking``: braking curves from the real brake, their crossing and the
+chord the planner brakes along (the ``"curve"`` braking method).
+
+Written from the physics of the brake (not from the packed record): the brake gives at most
+F_cap = brake_decel * k1 m, and an all-electric brake (no friction brake) at most its force cap and
+P_regen / v. Each target's curve is v^2 over the distance before it, integrated backward by RK4 in
+v^2 on a 1 m grid, d(v^2)/d(-s) = 2 (q F_b(v) + R(v) + G(s)) / (k1 m); linear in v^2 between nodes.
+"""
+
+import math
+
+from ..errors import FastrailError
+from ..vehicles.components import GRAVITY_M_S2
+
+GRID_M = 1.0
+NO_CURVE_W = 1e300
+V_TOP_MARGIN = 1.05
+ON_CURVE_REL_TOL = 1e-4
+
+
+def brake_caps(vehicle, effective_mass_kg):
+    """(force cap [N], power cap [W]) of the vehicle's brake at the wheel."""
+    ev = vehicle.as_electric() if hasattr(vehicle, "as_electric") else vehicle
+    friction = getattr(ev, "friction_brake", True)
+    brake = ev.brake_decel_m_s2 * effective_mass_kg
+    if friction:
+        return brake, math.inf
+    f_reg = math.inf if ev.regen_force_max_n is None else ev.regen_force_max_n
+    p_reg = math.inf if ev.regen_power_max_w is None else ev.regen_power_max_w
+    return min(brake, f_reg), p_reg
+
+
+class BrakingCurves:
+    """Every braking target's curve of one section, for one vehicle body and braking factor q."""
+
+    def __init__(self, vehicle, section, q, train):
+        self.h = GRID_M
+        self.inv_h = 1.0 / self.h
+        self.f_cap, self.p_cap = brake_caps(vehicle, train.effective_mass_kg)
+        self.q = float(q)
+        self.train = train
+        self.grade_x = [float(x) for x in section.grade_x_m]
+        self.grade = [float(g) for g in section.grade]
+        self.limit_x = [float(x) for x in section.limit_x_m]
+        self.limit_v = [float(v) for v in section.limit_v_m_s]
+        v_top = max(max(self.limit_v), float(section.v_start_m_s))
+        self.curves = []
+        for x, v in zip(section.target_x_m, section.target_v_m_s):
+            cap = int(math.floor(max(float(x), 0.0) / self.h)) + 3
+            self.curves.append(self._integrate(float(x), float(v), v_top, cap, section))
+
+    def decel_m_s2(self, v, f_grad, cos_g):
+        t = self.train
+        f_b = self.f_cap if v * self.f_cap <= self.p_cap else self.p_cap / v
+        # summed in the kernel's order (the twin equals it to rounding)
+        return (self.q * f_b + t.davis_a_n * cos_g + t.davis_b_n_s_m * v + t.davis_c_n_s2_m2 * v * v
+                + f_grad) * (1.0 / t.effective_mass_kg)
+
+    def _limit_at(self, x):
+        i = 0
+        while i + 1 < len(self.limit_x) and self.limit_x[i + 1] <= x:
+            i += 1
+        return self.limit_v[i]
+
+    def _integrate(self, x_end, v_end, v_top, cap, section):
+        h = self.h
+        w = v_end * v_end
+        out = [w]
+        w_stop = (V_TOP_MARGIN * v_top) ** 2
+        gx, gg = self.grade_x, self.grade
+        i_g = 0
+        while i_g + 1 < len(gx) and gx[i_g + 1] < x_end:
+            i_g += 1
+        p = x_end
+        mass_g = self.train.mass_kg * GRAVITY_M_S2
+        while len(out) < cap:
+            p_cell = x_end - len(out) * h
+            weak = False
+            while p > p_cell:
+                lo = max(p_cell, gx[i_g]) if i_g > 0 else p_cell
+                g = gg[i_g]
+                cos_g = 1.0 / math.sqrt(1.0 + g * g)
+                f_grad = mass_g * g * cos_g
+                span = p - lo
+                k1 = 2.0 * self.decel_m_s2(math.sqrt(w), f_grad, cos_g)
+                if k1 <= 0.0:
+                    weak = True
+                    break
+                w2 = max(w + 0.5 * span * k1, 0.0)
+                k2 = 2.0 * self.decel_m_s2(math.sqrt(w2), f_grad, cos_g)
+                w3 = max(w + 0.5 * span * k2, 0.0)
+                k3 = 2.0 * self.decel_m_s2(math.sqrt(w3), f_grad, cos_g)
+                w4 = max(w + span * k3, 0.0)
+                k4 = 2.0 * self.decel_m_s2(math.sqrt(w4), f_grad, cos_g)
+                w = w + span * (k1 + 2.0 * k2 + 2.0 * k3 + k4) / 6.0
+                p = lo
+                if i_g > 0 and p <= gx[i_g]:
+                    i_g -= 1
+            if weak:
+                v = math.sqrt(w)
+                if v <= self._limit_at(max(p, 0.0)) + 1e-9:
+                    raise FastrailError(f"{section.origin} - {section.destination}: the brake cannot hold the train at "
+                                        f"{v:.2f} m/s on the grade {gg[i_g]:+.4f} at {p:.0f} m")
+                out.append(NO_CURVE_W)
+                break
+            out.append(w)
+            if w > w_stop or p_cell < 0.0:
+                break
+        return out
+
+    # --- lookups along one target's curve (index j, target at x_j)
+    def w_at(self, j, xj, s):
+        """v^2 of curve j at s (NO_CURVE_W before its start)."""
+        c = self.curves[j]
+        kf = (xj - s) * self.inv_h
+        if kf < 0.0:
+            kf = 0.0
+        k = int(kf)
+        if k >= len(c) - 1:
+            return NO_CURVE_W
+        return c[k] + (c[k + 1] - c[k]) * (kf - k)
+
+    def crossing_s(self, j, s, v, a, tau_max, xj, vj):
+        """When the phase (s, v, a) meets curve j within tau_max (inf if not): the first sign change of
+        the gap in v^2, linear between nodes."""
+        c = self.curves[j]
+        n, h = len(c), self.h
+        v2 = v * v
+        g_prev = self.w_at(j, xj, s) - v2
+        if g_prev <= 0.0:
+            return 0.0 if v > vj else math.inf
+        if a < 0.0 and v + a * tau_max < 0.0:
+            reach = -v2 / (2.0 * a)
+        else:
+            reach = v * tau_max + 0.5 * a * tau_max * tau_max
+        x_end = min(s + reach, xj)
+        x_first = xj - (n - 1) * h
+        if x_end < x_first:
+            return math.inf
+        if max(v2, v2 + 2.0 * a * (x_end - s)) < self.w_at(j, xj, x_end):
+            return math.inf
+        k = int((xj - s) * self.inv_h)
+        x_prev = s
+        if k >= n - 1:
+            k = n - 1
+            x_prev = x_first
+            g_prev = c[k] - (v2 + 2.0 * a * (x_prev - s))
+            if g_prev <= 0.0:
+                return _time_to(v, a, x_prev - s)
+            k -= 1
+        while k >= 0:
+            xn = xj - k * h
+            last = xn >= x_end
+            if last:
+                xn = x_end
+                gn = self.w_at(j, xj, xn) - (v2 + 2.0 * a * (xn - s))
+            else:
+                gn = c[k] - (v2 + 2.0 * a * (xn - s))
+            if xn > x_prev:
+                if gn <= 0.0:
+                    return _time_to(v, a, x_prev + (xn - x_prev) * g_prev / (g_prev - gn) - s)
+                x_prev, g_prev = xn, gn
+            if last:
+                break
+            k -= 1
+        return math.inf
+
+    def chord_decel_m_s2(self, j, s, v, tau, xj, vj):
+        """Deceleration of the phase that ends on curve j after tau (or at the target, if sooner)."""
+        c = self.curves[j]
+        n, h = len(c), self.h
+        dx = xj - s
+        if 2.0 * dx <= tau * (v + vj):
+            return (v * v - vj * vj) / (2.0 * dx)
+        k = min(int(dx * self.inv_h), n - 1)
+        x_prev, w_prev = s, self.w_at(j, xj, s)
+        xn, wn = xj, vj * vj
+        while k >= 0:
+            xn, wn = xj - k * h, c[k]
+            if xn > x_prev:
+                lhs = 2.0 * (xn - s) / tau - v
+                if lhs >= 0.0 and lhs * lhs >= wn:
+                    break
+                x_prev, w_prev = xn, wn
+            k -= 1
+        dk = 0.0 if xn <= x_prev or w_prev >= NO_CURVE_W else (w_prev - wn) / (2.0 * (xn - x_prev))
+        cc = wn + 2.0 * dk * (xn - s)
+        b_half = 0.5 * (v * tau - 0.5 * dk * tau * tau)
+        disc = b_half * b_half - 0.25 * (v * v - cc) * tau * tau
+        u = b_half + math.sqrt(max(disc, 0.0))
+        return (v - (2.0 * u / tau - v)) / tau
+
+
+def _time_to(v, a, d):
+    if d <= 0.0:
+        return 0.0
+    disc = v * v + 2.0 * a * d
+    if disc < 0.0:
+        return math.inf
+    den = v + math.sqrt(disc)
+    return math.inf if den <= 0.0 else 2.0 * d / den
