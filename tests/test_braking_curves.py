@@ -255,10 +255,10 @@ def ode_minimum_time_s(vehicle, section, ds_m=0.5):
             sel = (grid >= x0) & (grid <= x1)
             pts = grid[sel] if forward else grid[sel][::-1]
 
-            def rhs(_s, y):
-                v = math.sqrt(max(y[0], 0.0))
-                r = 2.0 * rate(v, g)
-                return [r if (y[0] < lim2 or r < 0.0) else 0.0]
+            def rhs(_s, y, sign=1.0 if forward else -1.0):
+                # v^2 grows by 2 rate per metre in the direction of integration, held at the limit
+                r = 2.0 * rate(math.sqrt(max(y[0], 0.0)), g)
+                return [sign * r if (y[0] < lim2 or r < 0.0) else 0.0]
 
             def at_limit(_s, y):
                 return y[0] - lim2
