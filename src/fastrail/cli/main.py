@@ -40,17 +40,19 @@ def _cmd_optimise(args):
     vehicle = as_vehicle(args.vehicle)
     track = as_track(args.track)
     t0 = time.perf_counter()
-    fastest = time_optimal(vehicle, track)
+    fastest = time_optimal(vehicle, track, braking=args.braking)
     uniform = None
     if args.allocation == "optimal":
         from ..solve.allocation import allocate_time
 
+        from ..solve.inputs import SearchSettings
+
         alloc = allocate_time(vehicle, track, total_time_s=args.total_time, reserve=args.reserve, n_jobs=args.jobs,
-                              optimise_braking=args.optimise_braking)
+                              optimise_braking=args.optimise_braking, settings=SearchSettings(braking=args.braking))
         opt, uniform = alloc.optimal, alloc.uniform
     else:
         opt = optimise(vehicle, track, reserve=args.reserve, n_jobs=args.jobs, optimise_braking=args.optimise_braking,
-                       total_time_s=args.total_time)
+                       total_time_s=args.total_time, braking=args.braking)
     wall = time.perf_counter() - t0
     print(f"vehicle {vehicle.name}, track {track.name}, reserve {100 * args.reserve:g} %, "
           f"{len(track.sections)} subsections")
@@ -273,6 +275,9 @@ def build_parser():
                    help="also print the energy-flow account of the fuel-optimised journey (fastrail.energy)")
     o.add_argument("--optimise-braking", action="store_true",
                    help="hybrid only: also search the braking-force factor q (the paper's Hybrid 2)")
+    o.add_argument("--braking", choices=("paper", "curve"), default="paper",
+                   help="braking method: the paper's constant deceleration (default) or braking curves from the "
+                        "real brake, resistance and gradient")
     o.set_defaults(func=_cmd_optimise)
     from ..studies.compare import CO2_DIESEL_KG_L, CO2_GRID_KG_KWH
 
