@@ -19,8 +19,9 @@ import fastrail
 from fastrail.errors import FastrailError, InfeasibleError
 from fastrail.kernels import layout as L
 from fastrail.kernels.pack import max_steps_for, pack_vehicle
+from fastrail.kernels.braking import LAW_STEP
 from fastrail.kernels.pack_braking import brake_law, packed_section
-from fastrail.kernels.section import NO_COAST, simulate
+from fastrail.kernels.section import NO_COAST, run, simulate
 from fastrail.results import BATTERY_FIELDS, ELECTRIC_FIELDS, HYBRID_FIELDS, TRAJECTORY_FIELDS
 from fastrail.testing import twin
 from fastrail.track import KMH
@@ -52,7 +53,7 @@ def curve_nodes(sec, j):
     start, count = int(off[j]), int(n[j])
     vals = w[start:start + count]
     keep = vals < 1e299
-    x = sec[4][j] - law[2] * np.arange(count)
+    x = sec[4][j] - law[LAW_STEP] * np.arange(count)
     return x[keep], vals[keep]
 
 
@@ -85,8 +86,9 @@ def test_power_capped_deceleration_is_the_brake_law():
     (min(F_cap, P_cap / v) + R(v) + G) / (k1 m) at a speed within the cell: between its values at the
     cell's two node speeds (1e-12 slack for rounding)."""
     veh = INTERCITY.on_line(160 * KMH)
-    f_cap, p_cap = brake_law(veh)
-    assert f_cap == 165e3 and p_cap == 2.68e6
+    a_cap, f_reg, p_cap = brake_law(veh)
+    assert (a_cap, f_reg, p_cap) == (0.9, 165e3, 2.68e6)
+    f_cap = min(a_cap * veh.rot_factor * veh.mass_kg, f_reg)
     track = fastrail.Track(stations_m=[0.0, 9000.0], speed_limits=[(0, 9000, 160 * KMH)],
                            gradients=[(0, 6000, 0.0), (6000, 9000, -0.01)], return_journey=False)
     sec = track.sections[0]
@@ -326,3 +328,22 @@ def test_a_brake_that_cannot_hold_a_descent_is_an_error_naming_the_place():
         fastrail.time_optimal(weak, track, braking="curve")
     with pytest.raises(FastrailError, match="braking must be one of 'paper', 'curve'"):
         fastrail.time_optimal(weak, track, braking="parabola")
+
+
+def test_the_curves_follow_q_and_the_vehicle():
+    """The curves depend on q (Hybrid 2's search varies it inside compiled code) and on the vehicle's body:
+    a run rebuilds them where its q or body differs from the build's, so every run equals one on a section
+    packed for it, and the twin."""
+    sec = GRADED.sections[0]
+    light, heavy = simple_vehicle(), simple_vehicle(mass_kg=120000.0)
+    n = max_steps_for(sec)
+    shared = packed_section(sec, light, "curve", q=1.0)
+    for vehicle, q in [(light, 0.7), (heavy, 0.7), (light, 1.0)]:
+        own = packed_section(sec, vehicle, "curve", q=q)
+        a = run(pack_vehicle(vehicle), shared, sec.length_m, 1.0, NO_COAST, q, 0.0, 0.5, n)
+        b = run(pack_vehicle(vehicle), own, sec.length_m, 1.0, NO_COAST, q, 0.0, 0.5, n)
+        assert a == b
+        ref, _ = twin.simulate_reference(vehicle, sec, 1.0, NO_COAST, q, braking="curve")
+        assert a.time_s == pytest.approx(ref.time_s, rel=1e-9) and a.cost == pytest.approx(ref.cost, rel=1e-9)
+    gentler = run(pack_vehicle(light), shared, sec.length_m, 1.0, NO_COAST, 0.5, 0.0, 0.5, n)
+    assert gentler.time_s > a.time_s  # half the brake force: braking starts earlier

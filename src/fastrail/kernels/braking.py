@@ -6,10 +6,10 @@ stop), the curve of the largest speed from which the train can still reach the t
 backward on a distance grid of CURVE_STEP_M from the target:
 
     d(v^2)/d(-s) = 2 D(v, s),   D = (q F_b(v) + F_res(v, s) + F_grad(s)) / (k1 m),
-    F_b(v) = min(F_cap, P_cap / v)
+    F_b(v) = min(a_cap k1 m, F_cap, P_cap / v)
 
-(:func:`decel_m_s2`; a law with F_cap = P_cap = 0 is the coasting curve, resistance and gradient
-only). The curve is stored as w = v^2 at the nodes x_j - k h and is linear in w between them, so a
+(:func:`decel_m_s2`; the brake of ``kernels.pack_braking.brake_law``; a law with F_cap = P_cap = 0 is
+the coasting curve, resistance and gradient only). The curve is stored as w = v^2 at the nodes x_j - k h and is linear in w between them, so a
 phase of constant acceleration (also linear in w over s) meets it where a linear gap changes sign:
 the crossing is exact within the grid cell (:func:`curve_crossing`), and time and fuel stay
 continuous in the search parameters. Braking along a curve runs the chord to the curve point the
@@ -42,12 +42,13 @@ ON_CURVE_REL_TOL = 1e-4  # on the curve: v^2 - v_t^2 within this share of the cu
 # the extra arrays of a packed "curve" section, after the paper's 7
 CURVE_ARRAYS = ("curve_w", "curve_offset", "curve_nodes", "curve_law")
 N_SECTION = 7
-# curve_law layout: the brake (F_cap [N], P_cap [W]), the grid, and the key of the built tables
-LAW_F_CAP, LAW_P_CAP, LAW_STEP, LAW_V_TOP = 0, 1, 2, 3
-KEY_Q, KEY_MEFF, KEY_MASS_G, KEY_RC, KEY_RL, KEY_RQ = 4, 5, 6, 7, 8, 9
+# curve_law layout: the grid, the brake -- a deceleration cap [m/s^2] (times k1 m: a force that scales
+# with the vehicle, as the paper's b), a force cap [N] and a power cap [W] -- and the key of the tables
+LAW_STEP, LAW_V_TOP, LAW_DECEL_CAP, LAW_F_CAP, LAW_P_CAP = 0, 1, 2, 3, 4
+KEY_Q, KEY_MEFF, KEY_MASS_G, KEY_RC, KEY_RL, KEY_RQ = 5, 6, 7, 8, 9, 10
 # build status: 0 ok, 1 the brake cannot hold the line at a speed the train may run there
-ERR_STATUS, ERR_TARGET, ERR_X, ERR_V, ERR_GRADE = 10, 11, 12, 13, 14
-N_LAW = 15
+ERR_STATUS, ERR_TARGET, ERR_X, ERR_V, ERR_GRADE = 11, 12, 13, 14, 15
+N_LAW = 16
 BUILD_OK = 0
 BUILD_BRAKE_WEAK = 1
 
@@ -165,11 +166,12 @@ def build_curves(sec, q, meff, mass_g, rc, rl, rq):
     cw, coff, cn, law = curve_parts(sec)
     law[ERR_STATUS] = BUILD_OK
     inv_meff = 1.0 / meff
+    f_cap = min(law[LAW_DECEL_CAP] * meff, law[LAW_F_CAP])
     n_tgt = tgt_x.shape[0]
     for j in range(n_tgt):
         off = int(coff[j])
         cap = int(coff[j + 1]) - off
-        n, st, x, v, g = integrate_curve(tgt_x[j], tgt_v[j], law[LAW_STEP], law[LAW_F_CAP], law[LAW_P_CAP], q, mass_g,
+        n, st, x, v, g = integrate_curve(tgt_x[j], tgt_v[j], law[LAW_STEP], f_cap, law[LAW_P_CAP], q, mass_g,
                                          rc, rl, rq, inv_meff, grd_x, grd_g, lim_x, lim_v, law[LAW_V_TOP], cw, off,
                                          cap)
         cn[j] = n

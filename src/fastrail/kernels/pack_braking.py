@@ -1,9 +1,9 @@
 """Pack a section for a braking method: the paper's constant deceleration, or curves from the real brake.
 
-:func:`brake_law` is what the vehicle's brake can give at the wheel: a force cap F_cap [N] (the
-planner's full braking deceleration times the effective mass k1 m, as the paper's b) and a power cap
-P_cap [W] -- finite only for an all-electric brake (``ElectricVehicle(friction_brake=False)`` and
-the battery-electric vehicle built on it), whose force is then also capped by the electric brake's.
+The brake gives at the wheel F_b(v) = q min(a_cap k1 m, F_cap, P_cap / v) (:func:`brake_law`): a_cap
+is the vehicle's full braking deceleration (the paper's b at q = 1, a force that scales with the
+vehicle); F_cap and P_cap are finite only for an all-electric brake (``ElectricVehicle(friction_brake=
+False)`` and the battery-electric vehicle built on it): the electric brake's caps.
 :func:`packed_section` adds the curve tables of ``kernels.braking`` to the paper's arrays and builds
 them for ``q``; a brake that cannot hold a descent below its limit is a FastrailError naming the
 place.
@@ -23,6 +23,7 @@ from .braking import (
     ERR_V,
     ERR_X,
     KEY_Q,
+    LAW_DECEL_CAP,
     LAW_F_CAP,
     LAW_P_CAP,
     LAW_STEP,
@@ -43,20 +44,18 @@ def check_braking(braking):
 
 
 def brake_law(vehicle):
-    """(F_cap [N], P_cap [W]) of the vehicle's brake at the wheel (module docstring)."""
+    """(a_cap [m/s^2], F_cap [N], P_cap [W]) of the vehicle's brake at the wheel (module docstring)."""
     from ..vehicles.electric import ElectricVehicle
 
     ev = vehicle.as_electric() if hasattr(vehicle, "as_electric") else vehicle
-    body = pack_vehicle(vehicle).body
-    meff = body.rot_factor * body.mass_kg
     if isinstance(ev, ElectricVehicle):
-        f_cap = ev.brake_decel_m_s2 * meff
+        # the unlowered full deceleration: the planner's b of an all-electric brake is its weakest point
         if not ev.friction_brake:
             f_reg = math.inf if ev.regen_force_max_n is None else ev.regen_force_max_n
             p_reg = math.inf if ev.regen_power_max_w is None else ev.regen_power_max_w
-            return min(f_cap, f_reg), p_reg
-        return f_cap, math.inf
-    return body.brake_decel_m_s2 * meff, math.inf
+            return ev.brake_decel_m_s2, f_reg, p_reg
+        return ev.brake_decel_m_s2, math.inf, math.inf
+    return pack_vehicle(vehicle).body.brake_decel_m_s2, math.inf, math.inf
 
 
 def packed_section(section, vehicle, braking="paper", q=1.0):
@@ -65,13 +64,13 @@ def packed_section(section, vehicle, braking="paper", q=1.0):
     base = pack_section(section)
     if check_braking(braking) == "paper":
         return base
-    f_cap, p_cap = brake_law(vehicle)
+    a_cap, f_cap, p_cap = brake_law(vehicle)
     tgt_x = base[4]
     h = CURVE_STEP_M
     caps = np.floor(np.maximum(tgt_x, 0.0) / h).astype(np.int64) + 3
     offsets = np.concatenate([[0], np.cumsum(caps)]).astype(np.float64)
     law = np.full(N_LAW, np.nan)
-    law[LAW_F_CAP], law[LAW_P_CAP], law[LAW_STEP] = f_cap, p_cap, h
+    law[LAW_DECEL_CAP], law[LAW_F_CAP], law[LAW_P_CAP], law[LAW_STEP] = a_cap, f_cap, p_cap, h
     law[LAW_V_TOP] = max(float(np.max(base[1])), float(base[6][0]))
     sec = (*base, np.zeros(int(offsets[-1])), offsets, np.zeros(tgt_x.shape[0]), law)
     body = pack_vehicle(vehicle).body

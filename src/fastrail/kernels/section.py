@@ -25,6 +25,7 @@ from ._jit import jit, jit_inline
 from .families import FAMILY_HYBRID, FAMILY_HYDRO, family_of, has_effort_curve
 from .codes import ACCEL, BRAKE, BRAKE_WEAK, COAST, CRUISE, OK, OVERRUN, SRC_BATTERY, SRC_GENSET, STALL, STEP_CAP
 from .braking import (
+    LAW_STEP,
     ON_CURVE_REL_TOL,
     curve_chord,
     curve_crossing,
@@ -176,7 +177,7 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
     inv_meff = 1.0 / meff
     amax = body.accel_max_m_s2
     b = q * body.brake_decel_m_s2
-    c_h = claw[2] if curve else 1.0  # curve grid step [m]
+    c_h = claw[LAW_STEP] if curve else 1.0  # curve grid step [m]
     c_inv_h = 1.0 / c_h
     if curve and ensure_curves(sec, q, meff, body.mass_kg * body.gravity_m_s2, body.res_const_n,
                                body.res_linear_n_s_m, body.res_quad_n_s2_m2) != 0:
