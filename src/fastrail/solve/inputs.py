@@ -13,6 +13,7 @@ from ..kernels.params import SIMPLE, family_name
 from ..kernels.pack import pack_vehicle
 from ..track import Track
 from ..vehicles.base import VehicleKind
+from ..kernels.pack_braking import check_braking
 
 
 @dataclass(frozen=True)
@@ -35,6 +36,10 @@ class SearchSettings:
         Width of the final golden-section bracket on q (Hybrid 2) [-].
     soc_tol : float
         The search on x stops when |SOC_end - SOC_start| <= this [-].
+    braking : str
+        Braking method of the planner: ``"paper"`` -- one constant deceleration q * brake_decel
+        (the paper's; its results bit for bit) -- or ``"curve"`` -- braking curves integrated from
+        the real brake (force and power caps, q), resistance and gradient (``fastrail.kernels.braking``).
     """
 
     p_tol: float = 1e-4
@@ -44,6 +49,7 @@ class SearchSettings:
     p_floor: float = 0.05
     q_tol: float = 1e-3
     soc_tol: float = 1e-5
+    braking: str = "paper"
 
     def __post_init__(self):
         val.number("settings.p_tol", self.p_tol, 1e-9, 0.1)
@@ -53,6 +59,7 @@ class SearchSettings:
         val.number("settings.s_cr_tol_m", self.s_cr_tol_m, 1e-12, 100.0)
         val.integer("settings.max_iter", self.max_iter, 5, 10_000)
         val.number("settings.p_floor", self.p_floor, 0.001, 0.9)
+        check_braking(self.braking)
 
 DEFAULT_SETTINGS = SearchSettings()
 
@@ -107,9 +114,14 @@ def check_climbable(vehicle, section):
     sin_g = steepest / math.sqrt(1.0 + steepest * steepest)
     if f_start <= f_roll + vehicle.mass_kg * body.gravity_m_s2 * sin_g:
         x = float(section.grade_x_m[int(np.argmax(section.grade))])
+        if f_start <= f_roll:
+            raise InfeasibleError(
+                f"{section_label(section)}: the vehicle cannot start even on level track: its starting "
+                f"force of {f_start:.0f} N is not above its rolling resistance of {f_roll:.0f} N (raise the "
+                f"traction force or adhesion, or lower the mass or the resistance)")
         limit = (f_start - f_roll) / (vehicle.mass_kg * body.gravity_m_s2)
         raise InfeasibleError(
-            f"{section_label(section)}: the uphill of {1000 * steepest:.1f} permille from {x:.0f} m is too "
+            f"{section_label(section)}: the uphill of {1000 * steepest:.3g} permille from {x:.0f} m is too "
             f"steep for the vehicle to start on; gradients must stay below {1000 * limit:.1f} permille"
         )
 
