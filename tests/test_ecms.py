@@ -100,11 +100,13 @@ def test_ecms_never_worse_than_a_constant_split_on_its_step_cost(seed):
 
 @pytest.mark.parametrize("index", [0, 4, 7, 13, 21])
 def test_final_soc_falls_as_x_grows(index):
-    """balance_soc's contract, verified on the built-in line: SOC_end non-increasing in x."""
+    """balance_soc's contract, verified on the built-in line: SOC_end non-increasing in x over its
+    whole bracket [-1, 2] (x in (1, 2] recuperates only the share 2 - x: since the M/G recuperates in
+    its best gear, some subsections end above the start even at the cheapest battery, x = 1)."""
     sec = MAINTALBAHN.sections[index]
     veh, psec = pack_vehicle(ECMS), pack_section(sec)
     socs = [run(veh, psec, sec.length_m, 0.8, 0.7 * sec.length_m, 1.0, x, 0.6, max_steps_for(sec)).soc_end
-            for x in np.linspace(-1.0, 1.0, 201)]
+            for x in np.linspace(-1.0, 2.0, 301)]
     assert np.all(np.diff(socs) <= 1e-12)  # rounding only
     assert socs[0] > 0.6 > socs[-1]  # the balance lies inside the bracket
 
@@ -154,8 +156,10 @@ def test_fuel_order_on_the_builtin_line(compared):
     fuel = {k: j.fuel_l for k, j in compared.items()}
     # 0.01 l: the searches' own tolerances (p_va to 1e-4, SOC to 1e-5 of 6 kWh) move the total ~1e-3 l
     assert fuel[("ecms", "subsection")] <= fuel[("constant", "subsection")] + 0.01
-    assert fuel[("constant", "journey")] <= fuel[("constant", "subsection")] + 0.01
-    assert fuel[("ecms", "journey")] <= fuel[("ecms", "subsection")] + 0.01
+    # no order between the journey and the per-subsection balance: one x (or s) for the whole journey is
+    # not a superset of one per subsection, and where the SOC window binds (the M/G recuperating in its
+    # best gear fills the battery on some subsections) the per-subsection choice can be the cheaper one;
+    # both balance the SOC (test_every_combination_is_physical_and_balanced)
     table = format_comparison(compared)
     assert "ecms" in table and f"{fuel[('ecms', 'journey')]:.2f}" in table
 
