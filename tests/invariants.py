@@ -88,7 +88,12 @@ def check_powertrain(vehicle, section, res):
     with np.errstate(divide="ignore", invalid="ignore"):
         w_start = np.where(v_mean > 0.0, w * tr.v_m_s / v_mean, w)
     t_full = np.maximum(t_full, np.interp(w_start / RPM, e.full_load_speed_rpm, e.full_load_torque_nm))
-    assert np.all(tr.engine_torque_nm[engaged] <= t_full[engaged] * (1 + 1e-3) + 1e-6)
+    # in the converter the engine point at the mean speed can lie above full load by the step's lag:
+    # the force is the step start's full-load force, the work it does F ds = F (v + a tau / 2) tau, so
+    # the engine delivers at most the share a tau / (2 v) more than at the step start (kernels.section)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        lag = np.where(tr.v_m_s > 0.0, np.maximum(tr.a_m_s2, 0.0) * tr.dt_s / (2.0 * tr.v_m_s), 0.0)
+    assert np.all(tr.engine_torque_nm[engaged] <= t_full[engaged] * (1 + np.maximum(lag[engaged], 1e-3)) + 1e-6)
     # gearbox input torque limit: engine torque less the auxiliaries of eq. (1); in the converter
     # range the engine point comes from the converter's inverse tables (linear on 801 nodes, ~1e-5)
     p_e = tr.engine_torque_nm * w
