@@ -97,6 +97,11 @@ def check_n_jobs(n_jobs):
 def section_label(sec):
     return f"subsection {sec.index} ({sec.origin} -> {sec.destination})"
 
+def _permille(grade):
+    """A gradient in permille to one decimal, or to three significant digits where that shows 0.0."""
+    return f"{1000 * grade:.1f}" if abs(1000 * grade) >= 0.05 else f"{1000 * grade:.3g}"
+
+
 def check_climbable(vehicle, section):
     """Refuse a subsection with an uphill the vehicle cannot start on (names the gradient)."""
     veh = pack_vehicle(vehicle)
@@ -121,7 +126,7 @@ def check_climbable(vehicle, section):
                 f"traction force or adhesion, or lower the mass or the resistance)")
         limit = (f_start - f_roll) / (vehicle.mass_kg * body.gravity_m_s2)
         raise InfeasibleError(
-            f"{section_label(section)}: the uphill of {1000 * steepest:.3g} permille from {x:.0f} m is too "
+            f"{section_label(section)}: the uphill of {_permille(steepest)} permille from {x:.0f} m is too "
             f"steep for the vehicle to start on; gradients must stay below {1000 * limit:.1f} permille"
         )
 
