@@ -31,9 +31,13 @@ from .braking import (
     N_LAW,
     build_curves,
 )
+from .coasting import N_COAST_KEY, build_coast_curves
 from .pack import pack_section, pack_vehicle
 
 BRAKING_METHODS = ("paper", "curve")
+# what a packed section carries: a braking method's tables, or "eco" -- the curve method's plus the
+# coasting curves of the eco regime family (kernels.coasting)
+SECTION_KINDS = (*BRAKING_METHODS, "eco")
 
 
 def check_braking(braking):
@@ -60,9 +64,12 @@ def brake_law(vehicle):
 
 def packed_section(section, vehicle, braking="paper", q=1.0):
     """The kernel tuple of ``section`` for ``braking``: :func:`fastrail.kernels.pack.pack_section` for
-    ``"paper"``; for ``"curve"`` that plus the curve tables, built for ``vehicle`` at ``q``."""
+    ``"paper"``; for ``"curve"`` that plus the curve tables, built for ``vehicle`` at ``q``; for
+    ``"eco"`` (a SECTION_KINDS value: the eco regime family) that plus the coasting curves."""
     base = pack_section(section)
-    if check_braking(braking) == "paper":
+    if braking not in SECTION_KINDS:
+        check_braking(braking)
+    if braking == "paper":
         return base
     a_cap, f_cap, p_cap = brake_law(vehicle)
     tgt_x = base[4]
@@ -79,6 +86,11 @@ def packed_section(section, vehicle, braking="paper", q=1.0):
     if status != BUILD_OK:
         raise_brake_weak(section, law)
     assert law[KEY_Q] == q
+    if braking == "eco":
+        key = np.full(N_COAST_KEY, np.nan)
+        sec = (*sec, np.zeros(int(offsets[-1])), np.zeros(tgt_x.shape[0]), key)
+        build_coast_curves(sec, body.rot_factor * body.mass_kg, body.mass_kg * body.gravity_m_s2, body.res_const_n,
+                           body.res_linear_n_s_m, body.res_quad_n_s2_m2)
     return sec
 
 

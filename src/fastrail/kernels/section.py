@@ -35,6 +35,7 @@ from .braking import (
     section_parts,
     uses_curves,
 )
+from .coasting import coast_parts, ensure_coast, uses_coast
 from .layout import (
     NREC,
     REC_A,
@@ -91,6 +92,7 @@ EV_VB = 3  # braking target speed reached -> cruise / coast, or the stop
 EV_ZERO = 4  # speed fell to zero while not braking for the stop
 EV_PIECE = 5  # a gradient or speed-limit piece starts: forces and the cruise speed change here
 EV_ARRIVE = 6  # the station reached outside braking (an arrival speed above zero)
+EV_COAST_IN = 7  # eco family: a limit drop's coasting curve reached -> coast along it into the drop
 
 
 @jit_inline
@@ -182,6 +184,14 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
     if curve and ensure_curves(sec, q, meff, body.mass_kg * body.gravity_m_s2, body.res_const_n,
                                body.res_linear_n_s_m, body.res_quad_n_s2_m2) != 0:
         return RunTotals(BRAKE_WEAK, 0.0, 0.0, 0.0, 0.0, 0, 0.0, soc0, 0.0)
+    # eco family (kernels.coasting): coast along a limit drop's coasting curve into the drop; a
+    # compile-time constant of the section type, like ``curve``
+    eco = uses_coast(sec)
+    ow, on_ = coast_parts(sec)
+    if eco:
+        ensure_coast(sec, meff, body.mass_kg * body.gravity_m_s2, body.res_const_n, body.res_linear_n_s_m,
+                     body.res_quad_n_s2_m2)
+    coasting_in = False  # coasting along a coasting curve (regime COAST) until its drop
     v_d = p_va * body.speed_max_m_s
     inv_1mpm = 1.0 / (1.0 - eng.aux_cooling_share)
     w_idle = eng.idle_speed_rad_s
@@ -290,7 +300,7 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
             # a coast that would fall below the crawl speed holds it with traction instead (continuous
             # in s_cr, and the train never stalls short of the station)
             crawl = False
-            if regime == COAST:
+            if regime == COAST and not coasting_in:
                 crawl = v - (f_res + f_grad) * inv_meff * tau_rem < V_COAST_MIN
             if f_max < 0.0 and (regime != COAST or crawl):
                 if hydro:
@@ -361,12 +371,35 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
                 final_crawl = j_act == n_tgt - 1 and tgt_x[j_act] - s < 1e-3
                 if j_act < 0 or (d_act < b * (1.0 - 1e-6) and not final_crawl):
                     regime = CRUISE if s <= s_cr else COAST
+            elif eco and coasting_in:
+                # the lowest coasting curve ahead (solutions of one ODE never cross), along its chord
+                w_act = np.inf
+                for j in range(i_tgt, n_tgt - 1):
+                    if tgt_v[j] < v - EPS_V and tgt_x[j] - s > EPS_X:
+                        wj = curve_w(s, tgt_x[j], ow, int(coff[j]), int(on_[j]), c_inv_h)
+                        if wj < w_act:
+                            w_act = wj
+                            j_act = j
+                on_curve = False
+                if j_act >= 0:
+                    vt2 = tgt_v[j_act] * tgt_v[j_act]
+                    on_curve = v * v - vt2 >= (w_act - vt2) * (1.0 - ON_CURVE_REL_TOL)
+                if on_curve:
+                    d_act = curve_chord(s, v, tau_rem, tgt_x[j_act], tgt_v[j_act], ow, int(coff[j_act]),
+                                        int(on_[j_act]), c_h, c_inv_h)
+                else:
+                    coasting_in = False
+                    j_act = -1
+                    regime = CRUISE if s <= s_cr else COAST
             a_cap = vcap - v if tau_rem == 1.0 else (vcap - v) / tau_rem
             if regime == ACCEL:
                 a = min(amax, a_trac, a_cap)
             elif regime == CRUISE:
                 # track the cap within the comfort limits, never beyond the traction limit
                 a = min(a_trac, max(-amax, min(amax, a_cap)))
+            elif eco and coasting_in:
+                a = -d_act  # along the coasting curve: no traction, no brake
+                free_roll = True
             elif regime == COAST:
                 a = -(f_res + f_grad) * inv_meff
                 free_roll = True
@@ -396,8 +429,14 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
                     tau = tb
                     ev = EV_VB if (a == -d_act or tgt_v[j_act] > 0.0) else EV_ZERO
             else:
+                if eco and coasting_in and a < 0.0:
+                    tb = (v - tgt_v[j_act]) / -a
+                    if tb <= tau:
+                        tau = tb
+                        ev = EV_VB
                 for j in range(i_tgt, n_tgt):
-                    if tgt_x[j] > s + EPS_X:
+                    # coasting into a drop, its own braking curve meets the coasting curve only there
+                    if tgt_x[j] > s + EPS_X and not (eco and coasting_in and j == j_act):
                         if curve:
                             tx = curve_crossing(s, v, a, tau, tgt_x[j], tgt_v[j], cw, int(coff[j]), int(cn[j]), c_h,
                                                 c_inv_h)
@@ -406,6 +445,16 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
                         if tx < tau:
                             tau = tx
                             ev = EV_CURVE
+                if eco and (regime == ACCEL or regime == CRUISE):
+                    # powered running meets a limit drop's coasting curve (after its braking curves:
+                    # a tie brakes)
+                    for j in range(i_tgt, n_tgt - 1):
+                        if tgt_x[j] > s + EPS_X:
+                            tx = curve_crossing(s, v, a, tau, tgt_x[j], tgt_v[j], ow, int(coff[j]), int(on_[j]), c_h,
+                                                c_inv_h)
+                            if tx < tau:
+                                tau = tx
+                                ev = EV_COAST_IN
                 if a < 0.0 and v + a * tau < 0.0:
                     tau = -v / a
                     ev = EV_ZERO
@@ -619,7 +668,12 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
                 regime = COAST
             elif ev == EV_CURVE:
                 regime = BRAKE
+                coasting_in = False
+            elif ev == EV_COAST_IN:
+                regime = COAST
+                coasting_in = True
             elif ev == EV_VB:
+                coasting_in = False
                 v = tgt_v[j_act]
                 # the station: on its braking curve (a = -d there), or at rest; an arrival speed
                 # reached short of it off the curve (a steep climb) runs on

@@ -313,7 +313,7 @@ def _min_time_runs(vehicle, track, q, settings):
     soc0 = vehicle.battery.soc_start if hybrid else 0.5
     times, fuel = [], []
     for sec in track.sections:
-        psec, ms = packed_section(sec, veh_of, settings.braking, q), max_steps_for(sec)
+        psec, ms = packed_section(sec, veh_of, settings.plan, q), max_steps_for(sec)
         r = run(veh, psec, sec.length_m, 1.0, NO_COAST, q, 0.0, soc0, ms)
         st, t = r.status, r.time_s
         if st != OK:

@@ -22,7 +22,7 @@ from ..kernels.pack import max_steps_for, pack_limits, pack_vehicle
 from ..kernels.pack_braking import check_braking, packed_section
 from ..kernels.search import solve_cruise_end
 from ..kernels.section import NO_COAST
-from .inputs import check_reserve, allocation_name, as_settings, as_track, as_vehicle, check_climbable, check_n_jobs, check_p_va, check_x_q, on_line, section_label, validate_journey
+from .inputs import DEFAULT_SETTINGS, METHODS, check_reserve, allocation_name, as_settings, as_track, as_vehicle, check_climbable, check_n_jobs, check_p_va, check_x_q, on_line, section_label, validate_journey
 from .allocation import allocate_time
 from .energy_management import with_strategy
 from .sections import battery_sections, section_result
@@ -36,7 +36,17 @@ def with_braking(settings, braking):
     return dataclasses.replace(settings, braking=check_braking(braking))
 
 
-def evaluate_section(vehicle, track, index, p_va, target_time_s=None, x=0.0, q=1.0, settings=None, braking=None):
+def with_method(settings, method):
+    """``settings`` with the regime family ``method`` ("paper" or "eco"; None keeps the settings')."""
+    if method is None:
+        return settings
+    if method not in METHODS:
+        raise FastrailError(f"method must be one of {', '.join(repr(m) for m in METHODS)}, got {method!r}")
+    return dataclasses.replace(settings, method=method)
+
+
+def evaluate_section(vehicle, track, index, p_va, target_time_s=None, x=0.0, q=1.0, settings=None, braking=None,
+                     method=None):
     """One planner evaluation of subsection ``index`` (0-based, journey order).
 
     With ``target_time_s`` the cruise end s_cr is found by bisection so that the running time
@@ -63,13 +73,15 @@ def evaluate_section(vehicle, track, index, p_va, target_time_s=None, x=0.0, q=1
         Tolerances of the bisection (default ``SearchSettings()``).
     braking : str, optional
         Braking method, ``"paper"`` or ``"curve"`` (``SearchSettings.braking``); None: the settings'.
+    method : str, optional
+        Regime family, ``"paper"`` or ``"eco"`` (``SearchSettings.method``); None: the settings'.
 
     Returns
     -------
     SectionResult
     """
     vehicle, track = as_vehicle(vehicle), as_track(track)
-    settings = with_braking(as_settings(settings), braking)
+    settings = with_method(with_braking(as_settings(settings), braking), method)
     n = len(track.sections)
     index = val.integer("index", index, 0, n - 1)
     p_va = check_p_va(p_va)
@@ -78,9 +90,9 @@ def evaluate_section(vehicle, track, index, p_va, target_time_s=None, x=0.0, q=1
     vehicle = on_line(vehicle, track)
     check_climbable(vehicle, section)
     if target_time_s is None:
-        return section_result(vehicle, section, p_va, NO_COAST, q, None, x=x, braking=settings.braking)
+        return section_result(vehicle, section, p_va, NO_COAST, q, None, x=x, braking=settings.plan)
     target = val.number("target_time_s", target_time_s, 0.0, 1e7, lo_open=True)
-    veh, psec = pack_vehicle(vehicle), packed_section(section, vehicle, settings.braking, q)
+    veh, psec = pack_vehicle(vehicle), packed_section(section, vehicle, settings.plan, q)
     r = solve_cruise_end(veh, psec, section.length_m, p_va, q, target, pack_limits(settings, max_steps_for(section)))
     st, s_cr, t, sims = r.status, r.s_cr_m, r.time_s, r.simulations
     if st == SEARCH_INFEASIBLE:
@@ -100,10 +112,10 @@ def evaluate_section(vehicle, track, index, p_va, target_time_s=None, x=0.0, q=1
         )
     if st != SEARCH_OK:
         raise SimulationError(f"{section_label(section)}: simulation failed while solving s_cr")
-    return section_result(vehicle, section, p_va, s_cr, q, target, simulations=sims, x=x, braking=settings.braking)
+    return section_result(vehicle, section, p_va, s_cr, q, target, simulations=sims, x=x, braking=settings.plan)
 
 
-def time_optimal(vehicle, track, q=1.0, braking="paper"):
+def time_optimal(vehicle, track, q=1.0, braking="paper", method="paper"):
     """Time-optimal journey: full traction, cruise at the limit, full braking, no coasting.
 
     A hybrid's time-optimal run is purely diesel-driven (M/G off), as in the paper.
@@ -119,6 +131,9 @@ def time_optimal(vehicle, track, q=1.0, braking="paper"):
     braking : str
         Braking method: ``"paper"`` (constant deceleration q * brake_decel) or ``"curve"`` (braking
         curves from the real brake, resistance and gradient; ``SearchSettings.braking``).
+    method : str
+        Regime family (``SearchSettings.method``): the fastest run of ``"eco"`` is the curve method's
+        (``braking`` is then "curve").
 
     Returns
     -------
@@ -127,6 +142,8 @@ def time_optimal(vehicle, track, q=1.0, braking="paper"):
     vehicle, track = as_vehicle(vehicle), as_track(track)
     q = val.number("q", q, 0.0, 1.0, lo_open=True)
     braking = check_braking(braking)
+    if with_method(DEFAULT_SETTINGS, method).method == "eco":
+        braking = "curve"  # the eco family's fastest run: full power, the limits, the real braking curves
     vehicle = validate_journey(vehicle, track)
     settings_d = {"q": q} if braking == "paper" else {"q": q, "braking": braking}
     if vehicle.runs_on_battery:
@@ -141,7 +158,7 @@ def time_optimal(vehicle, track, q=1.0, braking="paper"):
 
 def optimise(vehicle, track, reserve=0.10, n_jobs=2, settings=None, q=1.0, optimise_braking=False,
              running_times_s=None, allocation="uniform", total_time_s=None, windows=None,
-             strategy="constant", soc_balance="subsection", braking=None):
+             strategy="constant", soc_balance="subsection", braking=None, method=None):
     """Fuel-optimised journey: every subsection gets its time-optimal running time x (1 + reserve).
 
     Per subsection the cruise end s_cr is found by bisection to meet the time and the desired-
@@ -193,6 +210,8 @@ def optimise(vehicle, track, reserve=0.10, n_jobs=2, settings=None, q=1.0, optim
         optimisation).
     braking : str, optional
         Braking method, ``"paper"`` or ``"curve"`` (``SearchSettings.braking``); None: the settings'.
+    method : str, optional
+        Regime family, ``"paper"`` or ``"eco"`` (``SearchSettings.method``); None: the settings'.
 
     Returns
     -------
@@ -202,7 +221,7 @@ def optimise(vehicle, track, reserve=0.10, n_jobs=2, settings=None, q=1.0, optim
     vehicle = with_strategy(vehicle, strategy, soc_balance)
     reserve = check_reserve(reserve)
     n_jobs = check_n_jobs(n_jobs)
-    settings = with_braking(as_settings(settings), braking)
+    settings = with_method(with_braking(as_settings(settings), braking), method)
     q = val.number("q", q, 0.0, 1.0, lo_open=True)
     if not isinstance(optimise_braking, bool):
         raise FastrailError(f"optimise_braking must be True or False, got {optimise_braking!r}")

@@ -93,7 +93,7 @@ def balance_journey(vehicle, items, rows, settings):
         ``soc_tol`` and ``max_iter`` are used.
     """
     veh = pack_vehicle(vehicle)
-    plan = [(sec, packed_section(sec, vehicle, settings.braking, row.q), row.p_va, row.s_cr_m, row.q)
+    plan = [(sec, packed_section(sec, vehicle, settings.plan, row.q), row.p_va, row.s_cr_m, row.q)
             for (sec, _), row in zip(items, rows)]
     soc0 = vehicle.battery.soc_start
     tol = settings.soc_tol

@@ -16,6 +16,9 @@ from ..vehicles.base import VehicleKind
 from ..kernels.pack_braking import check_braking
 
 
+METHODS = ("paper", "eco")
+
+
 @dataclass(frozen=True)
 class SearchSettings:
     """Tolerances of the searches (defaults documented; all in SI).
@@ -40,6 +43,12 @@ class SearchSettings:
         Braking method of the planner: ``"paper"`` -- one constant deceleration q * brake_decel
         (the paper's; its results bit for bit) -- or ``"curve"`` -- braking curves integrated from
         the real brake (force and power caps, q), resistance and gradient (``fastrail.kernels.braking``).
+    method : str
+        Regime family: ``"paper"`` -- one cruise speed, coast from s_cr, brake (the paper's; with
+        ``braking`` as given) -- or ``"eco"`` -- the same, but where the run meets a limit drop's
+        coasting curve it coasts along it into the drop instead of cruising on and braking
+        (``fastrail.kernels.coasting``); it always brakes along the real braking curves (``braking``
+        is then ignored) and its minimum running times are the curve method's.
     """
 
     p_tol: float = 1e-4
@@ -50,6 +59,7 @@ class SearchSettings:
     q_tol: float = 1e-3
     soc_tol: float = 1e-5
     braking: str = "paper"
+    method: str = "paper"
 
     def __post_init__(self):
         val.number("settings.p_tol", self.p_tol, 1e-9, 0.1)
@@ -60,6 +70,20 @@ class SearchSettings:
         val.integer("settings.max_iter", self.max_iter, 5, 10_000)
         val.number("settings.p_floor", self.p_floor, 0.001, 0.9)
         check_braking(self.braking)
+        if self.method not in METHODS:
+            raise FastrailError(f"settings.method must be one of {', '.join(repr(m) for m in METHODS)}, "
+                                f"got {self.method!r}")
+
+    @property
+    def plan(self):
+        """What the planner's packed sections carry (``kernels.pack_braking.SECTION_KINDS``)."""
+        return "eco" if self.method == "eco" else self.braking
+
+    @property
+    def timing(self):
+        """The section kind of the minimum running times: the eco family's are the curve method's
+        (full power, the limits, the real braking curves)."""
+        return "curve" if self.method == "eco" else self.braking
 
 DEFAULT_SETTINGS = SearchSettings()
 

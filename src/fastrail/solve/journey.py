@@ -78,7 +78,7 @@ def slowest_time(vehicle, section, q=1.0, settings=None, cap_s=None):
     """
     steps = max_steps_for(section) if cap_s is None else min(max_steps_for(section), int(cap_s) + 2)
     plan = vehicle.planning_vehicle()
-    st, t = run(pack_vehicle(plan), packed_section(section, plan, as_settings(settings).braking, q), section.length_m,
+    st, t = run(pack_vehicle(plan), packed_section(section, plan, as_settings(settings).plan, q), section.length_m,
                 as_settings(settings).p_floor, 0.0, q, 0.0, 0.5, steps)[:2]
     return float(t) if st == OK and (cap_s is None or t <= cap_s) else None
 
@@ -97,7 +97,7 @@ def time_range_text(vehicle, section, q, settings):
     """"feasible range [fastest, slowest] s" of a subsection, for an infeasible running time."""
     plan = vehicle.planning_vehicle()
     veh = pack_vehicle(plan)
-    st, t_min = run(veh, packed_section(section, plan, as_settings(settings).braking, q), section.length_m, 1.0,
+    st, t_min = run(veh, packed_section(section, plan, as_settings(settings).timing, q), section.length_m, 1.0,
                     NO_COAST, q, 0.0, 0.5,
                     max_steps_for(section))[:2]
     t_max = slowest_time(vehicle, section, q, settings)
@@ -126,7 +126,7 @@ def running_time_targets(vehicle, track, reserve=0.10, q=1.0, running_times_s=No
     """The running time of every subsection for :func:`optimise` [s]: the time-optimal time x
     (1 + ``reserve``) -- the diesel's for a hybrid, as in the paper -- at most the subsection's
     :func:`slowest_time`, or ``running_times_s`` (refused outside a subsection's feasible range)."""
-    fastest = fastest_rows(vehicle.timing_vehicle(), track, q, as_settings(settings).braking)
+    fastest = fastest_rows(vehicle.timing_vehicle(), track, q, as_settings(settings).timing)
     if running_times_s is None:
         return reachable_targets(vehicle, track, [t * (1.0 + reserve) for t, _ in fastest], q, settings)
     times = val.array("running_times_s", running_times_s, 0.0, 1e7, lo_open=True)
@@ -177,7 +177,7 @@ def hybrid_settings(vehicle, soc_balance, journey):
 def uniform_targets(vehicle, track, total_time_s, q=1.0, settings=None):
     """Running times with one common reserve so that they add up to ``total_time_s`` [s]."""
     timing_vehicle = vehicle.timing_vehicle()
-    fastest = [t for t, _ in fastest_rows(timing_vehicle, track, q, as_settings(settings).braking)]
+    fastest = [t for t, _ in fastest_rows(timing_vehicle, track, q, as_settings(settings).timing)]
     t_min = sum(fastest)
     total = val.number("total_time_s", total_time_s, t_min, 1e8)
     targets = [t * total / t_min for t in fastest]
@@ -230,9 +230,9 @@ def optimised_sections(vehicle, track, targets, n_jobs, q, braking, settings, so
             x = 0.0  # Hybrid 2's search balances a battery that is not there (its x is a placeholder)
         plans.append((sec, p, s_cr, q_opt, target, sims, x, soc0))
     if vehicle.runs_on_battery:
-        sections, dwell_j = battery_sections(vehicle, [plan[:6] for plan in plans], settings.braking)
+        sections, dwell_j = battery_sections(vehicle, [plan[:6] for plan in plans], settings.plan)
         return sections, {"dwell_energy_j": dwell_j}, rows
     sections = [section_result(vehicle, sec, p, s_cr, q_opt, target, simulations=sims, x=x, soc0=soc0,
-                               braking=settings.braking)
+                               braking=settings.plan)
                 for sec, p, s_cr, q_opt, target, sims, x, soc0 in plans]
     return sections, journey, rows

@@ -200,7 +200,7 @@ def optimise_chunk(vehicle, sections, targets, q, braking, settings, soc0=None, 
     goal = -1.0 if soc_goal is None else float(soc_goal)
     out = []
     for sec, target in zip(sections, targets):
-        psec, lim = packed_section(sec, vehicle, settings.braking, q), pack_limits(settings, max_steps_for(sec))
+        psec, lim = packed_section(sec, vehicle, settings.plan, q), pack_limits(settings, max_steps_for(sec))
         if braking:
             r = optimise_braking(veh, psec, sec.length_m, target, soc0, lim, goal)
             q_opt = r.q
@@ -243,7 +243,7 @@ def carry_deficits(vehicle, sections, targets, rows, q, braking, settings):
             row = optimise_chunk(vehicle, [sec], [target], q, braking, settings, soc0=soc, soc_goal=start)[0]
         soc_starts.append(soc)
         if row.status == SEARCH_SOC_LOW:
-            r = run(veh, packed_section(sec, vehicle, settings.braking, row.q), sec.length_m, row.p_va, row.s_cr_m,
+            r = run(veh, packed_section(sec, vehicle, settings.plan, row.q), sec.length_m, row.p_va, row.s_cr_m,
                     row.q, -1.0, soc, max_steps_for(sec))
             deficits.append((sec.index, soc, float(r.soc_end)))
             row = row._replace(status=SEARCH_OK, x=-1.0, cost=float(r.cost))

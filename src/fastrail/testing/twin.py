@@ -94,7 +94,7 @@ from ..vehicles.components import GRAVITY_M_S2, RPM
 from ..vehicles.conventional import HydroMechanicVehicle, SimpleVehicle
 from ..vehicles.tractive_effort import TractiveEffortVehicle
 from .twin_braking import ON_CURVE_REL_TOL as CURVE_ON_REL_TOL
-from .twin_braking import BrakingCurves
+from .twin_braking import BrakingCurves, CoastingCurves
 
 # --- planner constants (the kernel's; a test checks that they are equal)
 EPS_X = 1e-6  # [m] positions closer than this are the same point
@@ -110,7 +110,9 @@ ECMS_TIE_BAND = 1e-3  # ECMS: width of the pure-electric tie band, in idle fuel 
 ECMS_TIE_EPS = 1e-12  # ECMS: cost differences below this many idle fuel flows are rounding [-]
 
 # what ended a phase before the end of the step
-_NO_EVENT, _CRUISE_END, _CURVE_REACHED, _TARGET_SPEED_REACHED, _STOPPED, _PIECE_STARTS, _STATION_REACHED = range(7)
+_NO_EVENT, _CURVE_REACHED, _TARGET_SPEED_REACHED, _STOPPED, _PIECE_STARTS, _STATION_REACHED = 0, 2, 3, 4, 5, 6
+_CRUISE_END = 1
+_COAST_IN = 7  # eco family: a limit drop's coasting curve reached
 
 # operating modes of the parallel hybrid (paper Sec. III); 0 in the record of other vehicles
 MODE_ENGINE = 1  # pure ICE
@@ -1312,7 +1314,10 @@ class Run:
     def __init__(self, vehicle, section, p_va, s_cr, q, x=0.0, soc0=None, braking="paper"):
         self.train = train_model(vehicle)
         # "curve": braking curves from the real brake (twin_braking); "paper": parabolae at b
-        self.curves = BrakingCurves(vehicle, section, q, self.train) if braking == "curve" else None
+        self.curves = BrakingCurves(vehicle, section, q, self.train) if braking in ("curve", "eco") else None
+        # "eco": the regime family that coasts along a limit drop's coasting curve into it (twin_braking)
+        self.coast = CoastingCurves(vehicle, section, self.train) if braking == "eco" else None
+        self.coasting_in = False
         self.powertrain = self.train.powertrain
         self.line = LineAhead(section)
         self.length_m = float(section.length_m)
@@ -1393,7 +1398,7 @@ class Run:
     def crawling(self, time_left_s):
         """Coasting that would end the phase below the crawl speed V_COAST_MIN."""
         a_coast = self.train.acceleration_m_s2(-(self.resistance_n + self.gradient_force_n))
-        return self.regime == COAST and self.v_m_s + a_coast * time_left_s < V_COAST_MIN
+        return self.regime == COAST and not self.coasting_in and self.v_m_s + a_coast * time_left_s < V_COAST_MIN
 
     def cruise_or_coast(self):
         """Regime after braking: coast past the cruise end, cruise before it."""
@@ -1424,6 +1429,23 @@ class Run:
             return best_j, self.curves.chord_decel_m_s2(best_j, s, v, time_left_s, x, v_t), True
         if best_j == self.line.stop_index and x - s < FINAL_CRAWL_M:
             return best_j, (v * v - v_t * v_t) / (2.0 * (x - s)), False
+        return best_j, 0.0, False
+
+    def active_coast_target(self, time_left_s):
+        """The eco family's coasting target: (index, chord deceleration, on its curve) of the lowest
+        coasting curve of a limit drop ahead (the stop has none)."""
+        best_j, best_w = -1, math.inf
+        s, v = self.s_m, self.v_m_s
+        for j, x, v_target in self.line.targets():
+            if j != self.line.stop_index and v_target < v - EPS_V and x - s > EPS_X:
+                w = self.coast.w_at(j, x, s)
+                if w < best_w:
+                    best_j, best_w = j, w
+        if best_j < 0:
+            return -1, 0.0, False
+        x, v_t = self.line.target_x[best_j], self.line.target_v[best_j]
+        if v * v - v_t * v_t >= (best_w - v_t * v_t) * (1.0 - CURVE_ON_REL_TOL):
+            return best_j, self.coast.chord_decel_m_s2(best_j, s, v, time_left_s, x, v_t), True
         return best_j, 0.0, False
 
     def active_braking_target(self):
@@ -1459,6 +1481,8 @@ class Run:
             # hold the cap, braking if the train would run faster (a_to_cap < 0), within the comfort
             # limits -- but never ask for more than the traction limit on a climb
             return min(self.a_traction_m_s2, max(-a_max, min(a_max, a_to_cap))), False
+        if self.regime == COAST and self.coasting_in:
+            return -brake_decel, True  # along the coasting curve: no traction, no brake
         if self.regime == COAST:
             a_coast = self.train.acceleration_m_s2(-(self.resistance_n + self.gradient_force_n))
             if self.v_m_s + a_coast * time_left_s > v_cap:
@@ -1487,14 +1511,26 @@ class Run:
                 on_curve = a == -brake_decel
                 tau, event = t_target, (_TARGET_SPEED_REACHED if on_curve or v_target > 0.0 else _STOPPED)
         else:
+            if self.coasting_in and a < 0.0:
+                t_target = (v - self.line.target_v[target_j]) / -a
+                if t_target <= tau:
+                    tau, event = t_target, _TARGET_SPEED_REACHED
             for _j, x, v_target in self.line.targets():
-                if x > s + EPS_X:
+                # coasting into a drop, its own braking curve meets the coasting curve only there
+                if x > s + EPS_X and not (self.coasting_in and _j == target_j):
                     if self.curves is not None:
                         t_curve = self.curves.crossing_s(_j, s, v, a, tau, x, v_target)
                     else:
                         t_curve = braking_curve_crossing_s(s, v, a, self.b_m_s2, x, v_target, tau)
                     if t_curve < tau:
                         tau, event = t_curve, _CURVE_REACHED
+            if self.coast is not None and self.regime in (ACCEL, CRUISE):
+                # powered running meets a limit drop's coasting curve (after the braking curves: a tie brakes)
+                for _j, x, v_target in self.line.targets():
+                    if _j != self.line.stop_index and x > s + EPS_X:
+                        t_coast = self.coast.crossing_s(_j, s, v, a, tau, x, v_target)
+                        if t_coast < tau:
+                            tau, event = t_coast, _COAST_IN
             if a < 0.0 and v + a * tau < 0.0:
                 tau, event = -v / a, _STOPPED
         # forces and the cruise speed change where a gradient or limit piece starts
@@ -1587,6 +1623,12 @@ class Run:
                                and self.line.target_x[target_j] - self.s_m < FINAL_CRAWL_M)
                 if target_j < 0 or not (self.on_braking_curve(brake_decel) or final_crawl):
                     self.regime = self.cruise_or_coast()
+            elif self.coasting_in:
+                target_j, brake_decel, on_curve = self.active_coast_target(tally.time_left_s)
+                if not on_curve:
+                    self.coasting_in = False
+                    target_j, brake_decel = -1, 0.0
+                    self.regime = self.cruise_or_coast()
             a, rolling_freely = self.phase_acceleration(v_cap, tally.time_left_s, brake_decel)
             tau, event, x_piece = self.earliest_event(a, tally.time_left_s, target_j, brake_decel)
 
@@ -1600,7 +1642,12 @@ class Run:
                 self.regime = COAST
             elif event == _CURVE_REACHED:
                 self.regime = BRAKE
+                self.coasting_in = False
+            elif event == _COAST_IN:
+                self.regime = COAST
+                self.coasting_in = True
             elif event == _TARGET_SPEED_REACHED:
+                self.coasting_in = False
                 self.v_m_s = self.line.target_v[target_j]
                 # the station: on its braking curve, or at rest; an arrival speed reached short of it
                 # off the curve (a steep climb) runs on
@@ -1726,7 +1773,8 @@ def simulate_reference(vehicle, section, p_va, s_cr, q=1.0, max_steps=None, x=0.
     float64 arrays. ``max_steps`` defaults to ``fastrail.kernels.pack.max_steps_for(section)``; ``x`` is
     the boosting factor of eq. (9) and ``soc0`` the starting SOC (the battery's ``soc_start`` by
     default); a vehicle without an active battery ignores ``x`` and returns ``soc0`` unchanged.
-    ``braking`` is the method: ``"paper"`` (constant deceleration) or ``"curve"`` (twin_braking).
+    ``braking`` is the method: ``"paper"`` (constant deceleration), ``"curve"`` (twin_braking) or ``"eco"``
+    (the eco regime family: curve braking plus coasting into every limit drop).
     """
     if max_steps is None:
         max_steps = max_steps_for(section)

@@ -33,6 +33,8 @@ def brake_caps(vehicle, effective_mass_kg):
 class BrakingCurves:
     """Every braking target's curve of one section, for one vehicle body and braking factor q."""
 
+    coasting = False  # a brake of zero: the coasting curves of the eco family
+
     def __init__(self, vehicle, section, q, train):
         self.h = GRID_M
         self.inv_h = 1.0 / self.h
@@ -99,6 +101,8 @@ class BrakingCurves:
             if weak:
                 v = math.sqrt(w)
                 if v <= self._limit_at(max(p, 0.0)) + 1e-9:
+                    if self.coasting:
+                        break  # coasting cannot slow the train here: the curve ends, braking governs
                     raise FastrailError(f"{section.origin} - {section.destination}: the brake cannot hold the train at "
                                         f"{v:.2f} m/s on the grade {gg[i_g]:+.4f} at {p:.0f} m")
                 out.append(NO_CURVE_W)
@@ -199,3 +203,21 @@ def _time_to(v, a, d):
         return math.inf
     den = v + math.sqrt(disc)
     return math.inf if den <= 0.0 else 2.0 * d / den
+
+
+class CoastingCurves(BrakingCurves):
+    """The eco family's coasting curve of every limit drop of one section (none for the stop):
+    resistance and gradient only, backward from (x_drop, v_limit_after); it ends where coasting
+    cannot slow the train (a descent at least as steep as the coasting equilibrium)."""
+
+    coasting = True
+
+    def __init__(self, vehicle, section, train):
+        super().__init__(vehicle, section, 0.0, train)
+        self.f_cap, self.p_cap = 0.0, 0.0
+        v_top = max(max(self.limit_v), float(section.v_start_m_s))
+        xs, vs = list(section.target_x_m), list(section.target_v_m_s)
+        self.curves = []
+        for j, (x, v) in enumerate(zip(xs, vs)):
+            cap = int(math.floor(max(float(x), 0.0) / self.h)) + 3
+            self.curves.append([] if j == len(xs) - 1 else self._integrate(float(x), float(v), v_top, cap, section))
