@@ -40,7 +40,7 @@ def _cmd_optimise(args):
     vehicle = as_vehicle(args.vehicle)
     track = as_track(args.track)
     t0 = time.perf_counter()
-    fastest = time_optimal(vehicle, track, braking=args.braking)
+    fastest = time_optimal(vehicle, track, braking=args.braking, method=args.method)
     uniform = None
     if args.allocation == "optimal":
         from ..solve.allocation import allocate_time
@@ -48,11 +48,11 @@ def _cmd_optimise(args):
         from ..solve.inputs import SearchSettings
 
         alloc = allocate_time(vehicle, track, total_time_s=args.total_time, reserve=args.reserve, n_jobs=args.jobs,
-                              optimise_braking=args.optimise_braking, settings=SearchSettings(braking=args.braking))
+                              optimise_braking=args.optimise_braking, settings=SearchSettings(braking=args.braking, method=args.method))
         opt, uniform = alloc.optimal, alloc.uniform
     else:
         opt = optimise(vehicle, track, reserve=args.reserve, n_jobs=args.jobs, optimise_braking=args.optimise_braking,
-                       total_time_s=args.total_time, braking=args.braking)
+                       total_time_s=args.total_time, braking=args.braking, method=args.method)
     wall = time.perf_counter() - t0
     print(f"vehicle {vehicle.name}, track {track.name}, reserve {100 * args.reserve:g} %, "
           f"{len(track.sections)} subsections")
@@ -278,6 +278,9 @@ def build_parser():
     o.add_argument("--braking", choices=("paper", "curve"), default="paper",
                    help="braking method: the paper's constant deceleration (default) or braking curves from the "
                         "real brake, resistance and gradient")
+    o.add_argument("--method", choices=("paper", "eco"), default="paper",
+                   help="regime family: the paper's (default) or eco -- the same, coasting into every limit drop "
+                        "instead of braking to it (always with braking curves)")
     o.set_defaults(func=_cmd_optimise)
     from ..studies.compare import CO2_DIESEL_KG_L, CO2_GRID_KG_KWH
 

@@ -297,6 +297,30 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
             vcap = min(v_d, lim_v[i_lim])
             if regime != ACCEL:
                 departed = True
+            c_j = -1
+            c_d = 0.0
+            if eco and coasting_in:
+                # the lowest coasting curve ahead (solutions of one ODE never cross), along its chord;
+                # off every one (its drop reached) the run cruises on -- decided before the traction
+                # limit is looked up, which a cruise needs
+                w_act = np.inf
+                for j in range(i_tgt, n_tgt - 1):
+                    if tgt_v[j] < v - EPS_V and tgt_x[j] - s > EPS_X:
+                        wj = curve_w(s, tgt_x[j], ow, int(coff[j]), int(on_[j]), c_inv_h)
+                        if wj < w_act:
+                            w_act = wj
+                            c_j = j
+                on_curve = False
+                if c_j >= 0:
+                    vt2 = tgt_v[c_j] * tgt_v[c_j]
+                    on_curve = v * v - vt2 >= (w_act - vt2) * (1.0 - ON_CURVE_REL_TOL)
+                if on_curve:
+                    c_d = curve_chord(s, v, tau_rem, tgt_x[c_j], tgt_v[c_j], ow, int(coff[c_j]), int(on_[c_j]), c_h,
+                                      c_inv_h)
+                else:
+                    coasting_in = False
+                    c_j = -1
+                    regime = CRUISE if s <= s_cr else COAST
             # a coast that would fall below the crawl speed holds it with traction instead (continuous
             # in s_cr, and the train never stalls short of the station)
             crawl = False
@@ -328,8 +352,8 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
                 if v <= 0.0 and regime == ACCEL and a_trac <= 0.0:
                     stalled = True
                     break
-            j_act = -1
-            d_act = 0.0
+            j_act = c_j
+            d_act = c_d
             free_roll = False
             if regime == BRAKE and s >= length:
                 arrived = True  # rounding put the last crawl a hair past the station
@@ -370,26 +394,6 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
                 # the last millimetre before the stop is exempt: there d = v^2 / 2 dx is all rounding
                 final_crawl = j_act == n_tgt - 1 and tgt_x[j_act] - s < 1e-3
                 if j_act < 0 or (d_act < b * (1.0 - 1e-6) and not final_crawl):
-                    regime = CRUISE if s <= s_cr else COAST
-            elif eco and coasting_in:
-                # the lowest coasting curve ahead (solutions of one ODE never cross), along its chord
-                w_act = np.inf
-                for j in range(i_tgt, n_tgt - 1):
-                    if tgt_v[j] < v - EPS_V and tgt_x[j] - s > EPS_X:
-                        wj = curve_w(s, tgt_x[j], ow, int(coff[j]), int(on_[j]), c_inv_h)
-                        if wj < w_act:
-                            w_act = wj
-                            j_act = j
-                on_curve = False
-                if j_act >= 0:
-                    vt2 = tgt_v[j_act] * tgt_v[j_act]
-                    on_curve = v * v - vt2 >= (w_act - vt2) * (1.0 - ON_CURVE_REL_TOL)
-                if on_curve:
-                    d_act = curve_chord(s, v, tau_rem, tgt_x[j_act], tgt_v[j_act], ow, int(coff[j_act]),
-                                        int(on_[j_act]), c_h, c_inv_h)
-                else:
-                    coasting_in = False
-                    j_act = -1
                     regime = CRUISE if s <= s_cr else COAST
             a_cap = vcap - v if tau_rem == 1.0 else (vcap - v) / tau_rem
             if regime == ACCEL:

@@ -191,12 +191,38 @@ def uniform_targets(vehicle, track, total_time_s, q=1.0, settings=None):
                               f"range is [{t_min:.2f}, {t_max:.2f}] s")
     return targets
 
+def eco_fallback(vehicle, track, targets, n_jobs, q, braking, settings, rows):
+    """Per subsection, the cheaper of the eco family and the paper's family on the same real braking
+    curves (``braking="curve"``).
+
+    The eco family coasts into every limit drop, so its fastest run is slower than the minimum time:
+    a time it cannot meet (or whose time jumps) runs the curve method's paper family; where that is
+    cheaper (a tight time: the optimum coasts and then brakes into the drop) it is taken too.
+    Returns (rows, section kinds); costs two searches per subsection.
+    """
+    kinds = [settings.plan] * len(rows)
+    curve = dataclasses.replace(settings, method="paper", braking="curve")
+    alt = search_rows(vehicle, track, targets, n_jobs, q, braking, curve)
+    rows = list(rows)
+    for i, (row, other) in enumerate(zip(rows, alt)):
+        if row.status == SEARCH_OK:
+            take = other.status == SEARCH_OK and other.cost < row.cost
+        else:
+            take = row.status in (SEARCH_INFEASIBLE, SEARCH_TIME_JUMP)
+        if take:
+            rows[i], kinds[i] = other, "curve"
+    return rows, kinds
+
+
 def optimised_sections(vehicle, track, targets, n_jobs, q, braking, settings, soc_balance="subsection", rows=None):
     """The optimised SectionResults for the given running times, a record of the journey (the SOC
     balance over the journey, or a battery-electric's dwell energy; None otherwise) and the raw search
     rows (given ``rows`` are used instead of searching); errors name the subsection."""
     if rows is None:
         rows = search_rows(vehicle, track, targets, n_jobs, q, braking, settings)
+    kinds = [settings.plan] * len(rows)
+    if settings.method == "eco" and not vehicle.runs_on_battery:
+        rows, kinds = eco_fallback(vehicle, track, targets, n_jobs, q, braking, settings, rows)
     items = list(zip(track.sections, targets))
     journey = balance_journey(vehicle, items, rows, settings) if soc_balance == "journey" else None
     hybrid = vehicle.hybrid_active
@@ -228,11 +254,11 @@ def optimised_sections(vehicle, track, targets, n_jobs, q, braking, settings, so
             x, soc0 = journey["x"], journey["soc_starts"][i]
         if not hybrid:
             x = 0.0  # Hybrid 2's search balances a battery that is not there (its x is a placeholder)
-        plans.append((sec, p, s_cr, q_opt, target, sims, x, soc0))
+        plans.append((sec, p, s_cr, q_opt, target, sims, x, soc0, kinds[i]))
     if vehicle.runs_on_battery:
         sections, dwell_j = battery_sections(vehicle, [plan[:6] for plan in plans], settings.plan)
         return sections, {"dwell_energy_j": dwell_j}, rows
     sections = [section_result(vehicle, sec, p, s_cr, q_opt, target, simulations=sims, x=x, soc0=soc0,
-                               braking=settings.plan)
-                for sec, p, s_cr, q_opt, target, sims, x, soc0 in plans]
+                               braking=kind)
+                for sec, p, s_cr, q_opt, target, sims, x, soc0, kind in plans]
     return sections, journey, rows

@@ -1598,13 +1598,21 @@ class Run:
             self.line.pass_targets(self.s_m)
             if self.regime != ACCEL:
                 self.departed = True
+            coast_j, coast_decel = -1, 0.0
+            if self.coasting_in:
+                # before the traction limit is looked up: off the coasting curve the run cruises on
+                coast_j, coast_decel, on_curve = self.active_coast_target(tally.time_left_s)
+                if not on_curve:
+                    self.coasting_in = False
+                    coast_j, coast_decel = -1, 0.0
+                    self.regime = self.cruise_or_coast()
             self.crawl = self.crawling(tally.time_left_s)
             if self.f_max_n is None and (self.regime != COAST or self.crawl):
                 self.close_clutch()
                 if self.v_m_s <= 0.0 and self.regime == ACCEL and self.a_traction_m_s2 <= 0.0:
                     tally.stalled = True  # standing, and the uphill is too steep to move off
                     break
-            target_j, brake_decel = -1, 0.0
+            target_j, brake_decel = coast_j, coast_decel
             if self.regime == BRAKE and self.s_m >= self.length_m:
                 tally.arrived = True  # rounding put the last crawl a hair past the station
                 break
@@ -1622,12 +1630,6 @@ class Run:
                 final_crawl = (target_j == self.line.stop_index
                                and self.line.target_x[target_j] - self.s_m < FINAL_CRAWL_M)
                 if target_j < 0 or not (self.on_braking_curve(brake_decel) or final_crawl):
-                    self.regime = self.cruise_or_coast()
-            elif self.coasting_in:
-                target_j, brake_decel, on_curve = self.active_coast_target(tally.time_left_s)
-                if not on_curve:
-                    self.coasting_in = False
-                    target_j, brake_decel = -1, 0.0
                     self.regime = self.cruise_or_coast()
             a, rolling_freely = self.phase_acceleration(v_cap, tally.time_left_s, brake_decel)
             tau, event, x_piece = self.earliest_event(a, tally.time_left_s, target_j, brake_decel)

@@ -1,0 +1,165 @@
+"""The eco regime family (issue 14, item 2, first part): coasting into every limit drop.
+
+``method="eco"`` runs the paper's family (cruise at p_va x limit, coast from s_cr, brake along the
+real braking curves) but where the run meets the coasting curve of a limit drop ahead it coasts
+along it into the drop (``kernels.coasting``) instead of cruising on and braking. Checked here:
+on the 6 km line with an 80 km/h drop it is within 1 % of the DP optimum and never worse than the
+paper's family, where the paper's is several % above; limits and the stop hold; the twin equals the
+kernel; on a line without drops it is the curve method's paper family exactly.
+"""
+
+import numpy as np
+import pytest
+
+import fastrail
+from fastrail.errors import FastrailError
+from fastrail.kernels import layout as L
+from fastrail.kernels.pack import max_steps_for, pack_vehicle
+from fastrail.kernels.pack_braking import packed_section
+from fastrail.kernels.section import NO_COAST, simulate
+from fastrail.results import BATTERY_FIELDS, ELECTRIC_FIELDS, HYBRID_FIELDS, TRAJECTORY_FIELDS
+from fastrail.studies.optimal_reference import DPGrid, optimal_reference
+from fastrail.testing import twin
+from fastrail.track import KMH
+
+from conftest import simple_vehicle
+from electric_cases import electric_vehicle
+
+DROP = fastrail.Track(stations_m=[0.0, 6000.0],
+                      speed_limits=[(0, 2500, 120 * KMH), (2500, 3500, 80 * KMH), (3500, 6000, 120 * KMH)],
+                      return_journey=False)
+LEVEL = fastrail.Track(stations_m=[0.0, 6000.0], speed_limits=[(0, 6000, 120 * KMH)], return_journey=False)
+# drops on a graded line, one of them at the foot of a descent steeper than the coasting equilibrium
+GRADED = fastrail.Track(stations_m=[0.0, 7000.0],
+                        speed_limits=[(0, 2000, 120 * KMH), (2000, 3000, 70 * KMH), (3000, 5000, 120 * KMH),
+                                      (5000, 5800, 90 * KMH), (5800, 7000, 120 * KMH)],
+                        gradients=[(0, 1200, 0.005), (1200, 2000, -0.004), (2000, 4200, 0.0), (4200, 5000, -0.02),
+                                   (5000, 7000, 0.0)],
+                        return_journey=False)
+VEHICLES = {"simple": simple_vehicle(), "electric": electric_vehicle()}
+# the DP grid of the reference (40 m, 0.01 m/s^2): its refinement change on the drop line is -0.3 ...
+# -0.6 % (measured; a finer grid takes minutes per case), so the reference is the refined grid's cost
+# (the better estimate; the DP converges from above)
+GRID = DPGrid(40.0, 0.01)
+
+
+def limit_at(sec, s):
+    i = np.searchsorted(sec.limit_x_m, s, side="right") - 1
+    return sec.limit_v_m_s[np.maximum(i, 0)]
+
+
+def test_method_is_checked():
+    with pytest.raises(FastrailError, match="method"):
+        fastrail.SearchSettings(method="mareco")
+    with pytest.raises(FastrailError, match="method"):
+        fastrail.optimise(simple_vehicle(), DROP, n_jobs=1, method="fast")
+
+
+def drop_runs(name, reserve):
+    """(paper, eco, DP reference) on the drop line at the paper method's minimum time x (1 + reserve)."""
+    vehicle = VEHICLES[name]
+    t = fastrail.time_optimal(vehicle, DROP).sections[0].time_s * (1.0 + reserve)
+    paper = fastrail.optimise(vehicle, DROP, running_times_s=[t], n_jobs=1).sections[0]
+    eco = fastrail.optimise(vehicle, DROP, running_times_s=[t], n_jobs=1, method="eco").sections[0]
+    return t, paper, eco, optimal_reference(vehicle, DROP, 0, t, grid=GRID)
+
+
+@pytest.mark.parametrize("reserve", [
+    pytest.param(0.05, marks=pytest.mark.xfail(strict=True, reason=(
+        "at a 5 % reserve the optimum coasts into the drop and then brakes; the family coasts all the way "
+        "(measured +2.5 % above the DP, the paper's family +5.9 %): coasting then braking is not built yet"))),
+    0.10, 0.20])
+def test_eco_coasts_into_the_drop_near_the_optimum(reserve):
+    """The simple vehicle (the DP reference refuses the electric test vehicle: on its 40 m grid the
+    DP's fastest run takes 13416 s for a 225 s section -- not investigated here)."""
+    t, paper, eco, ref = drop_runs("simple", reserve)
+    assert abs(ref.refinement_change) < 1e-2, ref.refinement_change
+    assert abs(eco.time_s - t) <= fastrail.SearchSettings().time_tol_s
+    assert eco.energy_j <= paper.energy_j, eco.energy_j / paper.energy_j
+    assert eco.energy_j <= ref.refined_cost * 1.01, eco.energy_j / ref.refined_cost
+
+
+@pytest.mark.parametrize("name", list(VEHICLES))
+def test_eco_coasts_into_the_drop_and_holds_the_limit(name):
+    vehicle = VEHICLES[name]
+    t = fastrail.time_optimal(vehicle, DROP).sections[0].time_s * 1.05
+    paper = fastrail.optimise(vehicle, DROP, running_times_s=[t], n_jobs=1).sections[0]
+    eco = fastrail.optimise(vehicle, DROP, running_times_s=[t], n_jobs=1, method="eco").sections[0]
+    curve = fastrail.optimise(vehicle, DROP, running_times_s=[t], n_jobs=1, braking="curve").sections[0]
+    assert abs(eco.time_s - t) <= fastrail.SearchSettings().time_tol_s
+    # never worse than the paper's family on the same braking curves, also at 5 % (where the eco family
+    # alone cannot run fast enough and the subsection falls back to it)
+    assert eco.energy_j <= curve.energy_j
+    if name == "simple":
+        assert eco.energy_j <= paper.energy_j
+    # (electric: measured +0.7 % above the paper's constant-deceleration braking at this time -- the
+    # braking curves' effect with regeneration (issue 14 item 1), not the regime's)
+    for res in (eco, fastrail.optimise(vehicle, DROP, reserve=0.2, n_jobs=1, method="eco").sections[0]):
+        # the limit holds and the train stops on the station
+        sec, tr = DROP.sections[0], res.trajectory
+        assert np.all(tr.v_m_s <= limit_at(sec, tr.s_m) + 1e-6)
+        assert tr.s_end_m == pytest.approx(sec.length_m, abs=1e-6)
+    # at a 20 % reserve it coasts into the drop: no braking work before the drop's position (at 5 % the
+    # electric vehicle's subsection is the curve method's fallback, which brakes there)
+    before = tr.s_m < 2500.0 - 1.0
+    assert np.all(tr.braking_force_n[before] < 1e-6)
+
+
+@pytest.mark.parametrize("name", list(VEHICLES))
+def test_limits_and_stop_on_a_graded_line(name):
+    vehicle = VEHICLES[name]
+    sec = GRADED.sections[0]
+    for reserve in (0.05, 0.2):
+        journey = fastrail.optimise(vehicle, GRADED, reserve=reserve, n_jobs=1, method="eco")
+        tr = journey.sections[0].trajectory
+        assert np.all(tr.v_m_s <= limit_at(sec, tr.s_m) + 1e-6)
+        assert tr.s_end_m == pytest.approx(sec.length_m, abs=1e-6)
+
+
+@pytest.mark.parametrize("name", list(VEHICLES))
+@pytest.mark.parametrize("track", [DROP, GRADED], ids=["drop", "graded"])
+def test_twin_equals_kernel(name, track):
+    vehicle = VEHICLES[name]
+    sec = track.sections[0]
+    veh = pack_vehicle(vehicle)
+    psec = packed_section(sec, vehicle, "eco")
+    n = max_steps_for(sec)
+    coasted = 0
+    for p_va, s_cr in [(1.0, NO_COAST), (0.8, 4500.0), (0.7, 1000.0), (0.6, NO_COAST)]:
+        rec = np.zeros((L.NREC, n))
+        r = simulate(veh, psec, sec.length_m, p_va, s_cr, 1.0, 0.0, 0.5, n, rec)
+        ref, record = twin.simulate_reference(vehicle, sec, p_va, s_cr, braking="eco")
+        assert r.status == ref.status == 0
+        assert r.steps == ref.steps
+        for field in ("time_s", "cost", "traction_work_j", "braking_work_j", "s_end_m", "recuperated_j"):
+            assert getattr(r, field) == pytest.approx(getattr(ref, field), rel=1e-9, abs=1e-9), field
+        for field, values in record.items():
+            row = {**TRAJECTORY_FIELDS, **HYBRID_FIELDS, **ELECTRIC_FIELDS, **BATTERY_FIELDS}[field][0]
+            np.testing.assert_allclose(values, rec[row, :r.steps], rtol=1e-9, atol=1e-9, err_msg=field)
+        curve = simulate(veh, packed_section(sec, vehicle, "curve"), sec.length_m, p_va, s_cr, 1.0, 0.0, 0.5, n,
+                         np.zeros((L.NREC, 0)))
+        coasted += r.time_s > curve.time_s + 1e-6  # the eco run coasted into a drop
+    assert coasted >= 2  # the family differs from the curve method's on these lines
+
+
+@pytest.mark.parametrize("name", list(VEHICLES))
+def test_without_limit_drops_eco_is_the_curve_method(name):
+    vehicle = VEHICLES[name]
+    for reserve in (0.05, 0.15):
+        curve = fastrail.optimise(vehicle, LEVEL, reserve=reserve, n_jobs=1, braking="curve")
+        eco = fastrail.optimise(vehicle, LEVEL, reserve=reserve, n_jobs=1, method="eco")
+        a, b = curve.sections[0], eco.sections[0]
+        assert (a.p_va, a.s_cr_m, a.time_s, a.energy_j) == (b.p_va, b.s_cr_m, b.time_s, b.energy_j)
+
+
+def test_time_continuous_in_p_va_across_the_coasting_entry():
+    """The entry onto the coasting curve cuts the step exactly: time and energy change smoothly with p_va."""
+    vehicle = VEHICLES["simple"]
+    sec = DROP.sections[0]
+    veh, psec, n = pack_vehicle(vehicle), packed_section(sec, vehicle, "eco"), max_steps_for(sec)
+    ps = np.linspace(0.70, 0.75, 51)
+    rs = [simulate(veh, psec, sec.length_m, p, NO_COAST, 1.0, 0.0, 0.5, n, np.zeros((L.NREC, 0))) for p in ps]
+    t = np.array([r.time_s for r in rs])
+    e = np.array([r.cost for r in rs])
+    assert np.max(np.abs(np.diff(t))) < 0.1  # ~0.02 s per step of p_va here; a missed cut jumps ~1 s
+    assert np.max(np.abs(np.diff(e))) / e.mean() < 2e-3
