@@ -528,9 +528,7 @@ def random_section_list(seed):
     return rng, track.sections
 
 
-@pytest.mark.parametrize("seed", [pytest.param(s, marks=pytest.mark.xfail(
-    strict=True, reason="found by the stop-20 CI rehearsal, not yet diagnosed: twin and kernel differ on "
-                        "random line 20 since the braking-curve / eco merges")) if s == 20 else s for s in range(30)])
+@pytest.mark.parametrize("seed", range(30))
 def test_random_lines(seed):
     rng, sections = random_section_list(seed)
     for vehicle in (VT642, SIMPLE_REGEN):

@@ -213,6 +213,19 @@ def test_solve_cruise_end_outside_the_reachable_times(vehicle, where, p_va):
     assert ce.s_cr_m == c.length and ce.simulations == 1
 
 
+@pytest.mark.parametrize("vehicle, where, p_va", [("hybrid", "short", 0.5), ("vt642", 0, 0.7)])
+def test_time_is_continuous_in_s_cr_where_the_departure_acceleration_ends(vehicle, where, p_va):
+    """The departure acceleration runs to v_d even past s_cr; reached there, the train coasts at once.
+    It used to cruise one whole step first, so the time jumped (+11 ms on SHORT at p_va = 0.5, 11 x
+    t_tol) where s_cr crossed the point v_d is reached, and the coast-at-once time was not the
+    slowest. On a 0.25 m grid of s_cr no neighbour differs by more than the steepest slope seen
+    elsewhere allows."""
+    c = case(vehicle, where)
+    grid = np.arange(0.0, min(c.length, 2000.0), 0.25)
+    dt = np.abs(np.diff([c.time(p_va, s) for s in grid]))
+    assert dt.max() <= SLOPE_MARGIN * np.quantile(dt, 0.99)
+
+
 # ---------------------------------------------------------------------------------------------
 # feasible_p_range: the p_va for which some s_cr meets the target
 
@@ -391,19 +404,21 @@ def balanced_optimum(c, q, target):
 
 
 # Hybrid 1's cost is not unimodal in q: it is a sawtooth. The step loop's recuperated energy jumps
-# where s_cr crosses certain points while the time stays continuous (vt642-hybrid on SHORT at
-# p_va = 0.3665, q = 0.626, x = 0.27: 4.484 MJ -> 4.264 MJ between s_cr = 187.50 and 187.75 m), so
-# the time- and SOC-exact plan's cost drops by up to ~2 % at some q and rises between them. A
-# golden section on q therefore ends in one tooth, not necessarily the lowest: on SHORT at 1.2 x
-# the fastest time it returns q = 0.653, cost 0.52861 kg, while a scan in steps of 0.005 finds
-# 0.52102 kg at q = 0.96 (1.5 % lower). So the test holds the search to what a bracketing search
-# can promise on such a function: never worse than Hybrid 1 (q = 1 is a candidate), and not beaten
-# by its neighbours q +- k q_tol (a local minimum of the scanned function, or the low side of a jump).
+# where s_cr crosses certain points while the time stays continuous, so the time- and SOC-exact
+# plan's cost drops by up to ~3 % at some q and rises between them (vt642-hybrid on SHORT at 1.2 x
+# the fastest time, scanned in steps of 0.01: 0.4709 kg at q = 0.72, 0.4580 kg at q = 0.73, rising
+# again to 0.4769 kg at q = 0.99, and the lowest, 0.4578 kg, at q = 1). A golden section on q
+# therefore ends in one tooth, not necessarily the lowest. So the test holds the search to what a
+# bracketing search can promise on such a function: never worse than Hybrid 1 (q = 1 is a
+# candidate), and not beaten by its neighbours q +- k q_tol (a local minimum of the scanned
+# function, or the low side of a jump). The target is 1.25 x the fastest time, where softer braking
+# pays (the search: q = 0.81, 2.8 % below Hybrid 1; at 1.2 x, with the FBS calibration's auxiliary
+# load, q = 1 is the scan's minimum, so the interior case is not exercised there).
 
 
 def test_optimise_braking_is_a_local_minimum_and_not_worse_than_hybrid_1():
     c = case("hybrid", "short")
-    target = 1.2 * c.fastest_time()
+    target = 1.25 * c.fastest_time()
     b = optimise_braking(c.veh, c.sec, c.length, target, c.soc0, c.lim)
     assert b.status == SEARCH_OK and S.p_floor <= b.q < 1.0  # softer braking pays here
     assert abs(b.time_s - target) <= S.time_tol_s and abs(b.soc_end - c.soc0) <= S.soc_tol

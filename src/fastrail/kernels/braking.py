@@ -246,7 +246,7 @@ def curve_crossing(s, v, a, tau_max, xj, vj, cw, off, n, h, inv_h):
         x_prev = x_first
         g_prev = cw[off + k] - (v2 + 2.0 * a * (x_prev - s))
         if g_prev <= 0.0:
-            return _time_to(v, a, x_prev - s)
+            return time_to_distance(v, a, x_prev - s)
         k -= 1
     while k >= 0:
         xn = xj - k * h
@@ -260,7 +260,7 @@ def curve_crossing(s, v, a, tau_max, xj, vj, cw, off, n, h, inv_h):
         if xn > x_prev:
             if gn <= 0.0:
                 xc = x_prev + (xn - x_prev) * g_prev / (g_prev - gn)
-                return _time_to(v, a, xc - s)
+                return time_to_distance(v, a, xc - s)
             x_prev = xn
             g_prev = gn
         if last:
@@ -270,7 +270,7 @@ def curve_crossing(s, v, a, tau_max, xj, vj, cw, off, n, h, inv_h):
 
 
 @jit_inline
-def _time_to(v, a, d):
+def time_to_distance(v, a, d):
     """Smallest tau >= 0 with v tau + a tau^2 / 2 = d, 0 for d <= 0, inf if never reached."""
     if d <= 0.0:
         return 0.0

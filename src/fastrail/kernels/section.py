@@ -33,6 +33,7 @@ from .braking import (
     curve_w,
     ensure_curves,
     section_parts,
+    time_to_distance,
     uses_curves,
 )
 from .coasting import coast_parts, ensure_coast, uses_coast
@@ -93,18 +94,6 @@ EV_ZERO = 4  # speed fell to zero while not braking for the stop
 EV_PIECE = 5  # a gradient or speed-limit piece starts: forces and the cruise speed change here
 EV_ARRIVE = 6  # the station reached outside braking (an arrival speed above zero)
 EV_COAST_IN = 7  # eco family: a limit drop's coasting curve reached -> coast along it into the drop
-
-
-@jit_inline
-def _time_to_distance(v, a, d):
-    """Smallest tau >= 0 with v*tau + a*tau^2/2 = d (d > 0), or inf if never reached."""
-    disc = v * v + 2.0 * a * d
-    if disc < 0.0:
-        return np.inf
-    den = v + math.sqrt(disc)
-    if den <= 0.0:
-        return np.inf
-    return 2.0 * d / den
 
 
 @jit_inline
@@ -254,7 +243,9 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
         vcap = min(v_d, lim_v[i_lim])
         # 1. one transition at most (Fig. 3); braking transitions happen inside the step
         if regime == ACCEL:
-            if departed and s > s_cr:
+            # the departure acceleration runs to v_d even past s_cr, then coasts at once: a cruise of
+            # one step there would make time jump where s_cr crosses the point v_d is reached
+            if s > s_cr and (departed or v >= vcap - EPS_V):
                 regime = COAST
             elif v >= vcap - EPS_V:
                 regime = CRUISE
@@ -423,7 +414,7 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
             ev = EV_NONE
             if (regime == CRUISE or (regime == ACCEL and departed)) and s <= s_cr and s_cr < length:
                 if v * tau + 0.5 * a * tau * tau > s_cr - s:
-                    tc = _time_to_distance(v, a, s_cr - s)
+                    tc = time_to_distance(v, a, s_cr - s)
                     if tc < tau:
                         tau = tc
                         ev = EV_SCR
@@ -470,13 +461,13 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
             if i_lim + 1 < n_lim and lim_x[i_lim + 1] < x_next:
                 x_next = lim_x[i_lim + 1]
             if x_next < length and v * tau + 0.5 * a * tau * tau > x_next - s:
-                tp = _time_to_distance(v, a, x_next - s)
+                tp = time_to_distance(v, a, x_next - s)
                 if tp < tau:
                     tau = tp
                     ev = EV_PIECE
             # arriving above zero speed: the station may be reached without braking to it
             if v_end > 0.0 and regime != BRAKE and v * tau + 0.5 * a * tau * tau >= length - s:
-                ta = _time_to_distance(v, a, length - s) if length - s > 0.0 else 0.0
+                ta = time_to_distance(v, a, length - s) if length - s > 0.0 else 0.0
                 if ta <= tau:
                     tau = ta
                     ev = EV_ARRIVE

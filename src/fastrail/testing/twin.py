@@ -1385,7 +1385,8 @@ class Run:
     def transition(self, v_cap):
         """T1-T5 of Fig. 3 at the step start, one at most. Braking starts inside steps."""
         if self.regime == ACCEL:
-            if self.departed and self.s_m > self.s_cr_m:
+            # past s_cr once v_d is reached, even by the departure acceleration: no one-step cruise
+            if self.s_m > self.s_cr_m and (self.departed or self.v_m_s >= v_cap - EPS_V):
                 self.regime = COAST
             elif self.v_m_s >= v_cap - EPS_V:
                 self.regime = CRUISE
