@@ -19,10 +19,10 @@ train reaches at the end of the step (:func:`curve_chord`): on the curve at ever
 Two solutions of the same ODE never cross, so the lowest curve ahead stays lowest until its target
 (the same rule as the paper's largest chord deceleration).
 
-The packed section of the method is the paper's 7 arrays plus CURVE_ARRAYS (``kernels.pack_braking``);
-:func:`section_parts` / :func:`curve_parts` / :func:`uses_curves` read either tuple, the last as a
-compile-time constant, so the paper's loop carries no curve code. The curves depend on q and the
-vehicle's mass and resistance: :func:`ensure_curves` rebuilds them in place when these change (the
+The packed section of the method is a ``kernels.section_records.CurveSection`` (``kernels.pack_braking``):
+:func:`section_parts` / :func:`curve_parts` read any section record, and ``uses_curves`` is a
+compile-time constant of its class, so the paper's loop carries no curve code. The curves depend on q
+and the vehicle's mass and resistance: :func:`ensure_curves` rebuilds them in place when these change (the
 braking-force search of Hybrid 2), else does nothing.
 """
 
@@ -32,6 +32,7 @@ import numpy as np
 from numba.extending import overload
 
 from ._jit import jit, jit_inline
+from .section_records import METHOD_CURVE, METHOD_ECO, METHOD_PAPER, method_of_type, uses_curves
 
 CURVE_STEP_M = 1.0  # grid of the curves [m]: cell error of the linear-in-v^2 representation < 1e-6 relative
 NO_CURVE_W = 1e300  # v^2 "above every curve": before a curve's start (the train never runs that fast)
@@ -39,9 +40,6 @@ V_TOP_MARGIN = 1.05  # a curve ends above this times the line's highest speed
 ON_CURVE_REL_TOL = 1e-4  # on the curve: v^2 - v_t^2 within this share of the curve's; the chord between
 #                          step ends departs from the curve by ~1e-5 of it where a gradient cuts a step
 
-# the extra arrays of a packed "curve" section, after the paper's 7
-CURVE_ARRAYS = ("curve_w", "curve_offset", "curve_nodes", "curve_law")
-N_SECTION = 7
 # curve_law layout: the grid, the brake -- a deceleration cap [m/s^2] (times k1 m: a force that scales
 # with the vehicle, as the paper's b), a force cap [N] and a power cap [W] -- and the key of the tables
 LAW_STEP, LAW_V_TOP, LAW_DECEL_CAP, LAW_F_CAP, LAW_P_CAP = 0, 1, 2, 3, 4
@@ -51,17 +49,6 @@ ERR_STATUS, ERR_TARGET, ERR_X, ERR_V, ERR_GRADE = 11, 12, 13, 14, 15
 N_LAW = 16
 BUILD_OK = 0
 BUILD_BRAKE_WEAK = 1
-
-
-def uses_curves(sec):
-    """True for a packed section of the ``"curve"`` braking method (a compile-time constant in kernels)."""
-    return len(sec) > N_SECTION
-
-
-@overload(uses_curves, inline="always")
-def _uses_curves_compiled(sec):
-    flag = len(sec) > N_SECTION
-    return lambda sec: flag
 
 
 def section_parts(sec):
@@ -76,16 +63,17 @@ def _section_parts_compiled(sec):
 
 def curve_parts(sec):
     """(w, offsets, nodes, law) of a curve section; placeholders (never read) for the paper's."""
-    if len(sec) > N_SECTION:
-        return sec[7], sec[8], sec[9], sec[10]
-    return sec[6], sec[6], sec[6], sec[6]
+    if uses_curves(sec):
+        return sec.curve_w, sec.curve_offset, sec.curve_nodes, sec.curve_law
+    return sec.v_start_m_s, sec.v_start_m_s, sec.v_start_m_s, sec.v_start_m_s
 
 
 @overload(curve_parts, inline="always")
 def _curve_parts_compiled(sec):
-    if len(sec) > N_SECTION:
-        return lambda sec: (sec[7], sec[8], sec[9], sec[10])
-    return lambda sec: (sec[6], sec[6], sec[6], sec[6])
+    if method_of_type(sec) in (METHOD_CURVE, METHOD_ECO):
+        return lambda sec: (sec.curve_w, sec.curve_offset, sec.curve_nodes, sec.curve_law)
+    if method_of_type(sec) == METHOD_PAPER:
+        return lambda sec: (sec.v_start_m_s, sec.v_start_m_s, sec.v_start_m_s, sec.v_start_m_s)
 
 
 @jit_inline

@@ -8,56 +8,45 @@ speed down: the curve ends there (before it, "above every speed", never met) and
 governs. The stop has no coasting curve: it keeps the paper's structure (cruise to s_cr, coast,
 brake along the real braking curve).
 
-The eco section is the curve section (``kernels.braking``: the paper's 7 arrays plus CURVE_ARRAYS)
-plus COAST_ARRAYS; the coasting curves share the braking curves' offsets (the same cap per target:
-the section start). :func:`uses_coast` is a compile-time constant of the tuple's length, so the
-paper's and the curve method's loops carry no coasting code. The curves depend on the body only
+The eco section (``kernels.section_records.EcoSection``) is the curve section plus the coasting
+curves; these share the braking curves' offsets (the same cap per target: the section start).
+:func:`uses_coast` is a compile-time constant of the record class, so the paper's and the curve
+method's loops carry no coasting code. The curves depend on the body only
 (mass, resistance): :func:`ensure_coast` rebuilds them in place when that changes.
 """
 
 from numba.extending import overload
 
 from ._jit import jit, jit_inline
-from .braking import BUILD_OK, LAW_STEP, LAW_V_TOP, N_SECTION, integrate_curve, section_parts
+from .braking import BUILD_OK, LAW_STEP, LAW_V_TOP, integrate_curve, section_parts
+from .section_records import METHOD_ECO, method_of_type, uses_coast
 
-COAST_ARRAYS = ("coast_w", "coast_nodes", "coast_key")
-N_CURVE_SECTION = N_SECTION + 4  # the curve section's length (kernels.braking.CURVE_ARRAYS)
 # coast_key layout: the body the curves were built for
 CK_MEFF, CK_MASS_G, CK_RC, CK_RL, CK_RQ = 0, 1, 2, 3, 4
 N_COAST_KEY = 5
 
 
-def uses_coast(sec):
-    """True for a packed section of the eco family (a compile-time constant in kernels)."""
-    return len(sec) > N_CURVE_SECTION
-
-
-@overload(uses_coast, inline="always")
-def _uses_coast_compiled(sec):
-    flag = len(sec) > N_CURVE_SECTION
-    return lambda sec: flag
-
-
 def coast_parts(sec):
     """(w, nodes) of an eco section's coasting curves; placeholders (never read) otherwise."""
-    if len(sec) > N_CURVE_SECTION:
-        return sec[11], sec[12]
-    return sec[6], sec[6]
+    if uses_coast(sec):
+        return sec.coast_w, sec.coast_nodes
+    return sec.v_start_m_s, sec.v_start_m_s
 
 
 @overload(coast_parts, inline="always")
 def _coast_parts_compiled(sec):
-    if len(sec) > N_CURVE_SECTION:
-        return lambda sec: (sec[11], sec[12])
-    return lambda sec: (sec[6], sec[6])
+    if method_of_type(sec) == METHOD_ECO:
+        return lambda sec: (sec.coast_w, sec.coast_nodes)
+    if method_of_type(sec) is not None:
+        return lambda sec: (sec.v_start_m_s, sec.v_start_m_s)
 
 
 @jit
 def build_coast_curves(sec, meff, mass_g, rc, rl, rq):
     """(Re)build every limit drop's coasting curve of an eco section in place for this body."""
     lim_x, lim_v, grd_x, grd_g, tgt_x, tgt_v, v_init = section_parts(sec)
-    coff, law = sec[8], sec[10]
-    ow, on, key = sec[11], sec[12], sec[13]
+    coff, law = sec.curve_offset, sec.curve_law
+    ow, on, key = sec.coast_w, sec.coast_nodes, sec.coast_key
     inv_meff = 1.0 / meff
     n_tgt = tgt_x.shape[0]
     for j in range(n_tgt):
@@ -83,14 +72,14 @@ def build_coast_curves(sec, meff, mass_g, rc, rl, rq):
 def ensure_coast(sec, meff, mass_g, rc, rl, rq):
     """The coasting curves for this body, rebuilt only where the key differs (nothing to do for a
     section without coasting curves; the compiled version is typed per section tuple)."""
-    if len(sec) <= N_CURVE_SECTION:
+    if not uses_coast(sec):
         return BUILD_OK
     return _ensure_coast(sec, meff, mass_g, rc, rl, rq)
 
 
 @jit_inline
 def _ensure_coast(sec, meff, mass_g, rc, rl, rq):
-    key = sec[13]
+    key = sec.coast_key
     if key[CK_MEFF] == meff and key[CK_MASS_G] == mass_g and key[CK_RC] == rc and key[CK_RL] == rl \
             and key[CK_RQ] == rq:
         return BUILD_OK
@@ -99,6 +88,6 @@ def _ensure_coast(sec, meff, mass_g, rc, rl, rq):
 
 @overload(ensure_coast, inline="always")
 def _ensure_coast_compiled(sec, meff, mass_g, rc, rl, rq):
-    if len(sec) > N_CURVE_SECTION:
+    if method_of_type(sec) == METHOD_ECO:
         return lambda sec, meff, mass_g, rc, rl, rq: _ensure_coast(sec, meff, mass_g, rc, rl, rq)
     return lambda sec, meff, mass_g, rc, rl, rq: BUILD_OK

@@ -36,6 +36,7 @@ from .params import (
     make,
     make_vehicle,
 )
+from .section_records import PaperSection
 from ..vehicles.hybrid import STRATEGY_CODES, HybridVehicle
 from ..vehicles.components import GRAVITY_M_S2, RPM
 from ..vehicles.conventional import HydroMechanicVehicle, SimpleVehicle
@@ -429,8 +430,8 @@ def _pack_hybrid(veh):
 
 
 def pack_section(section):
-    """Packed kernel arrays of a :class:`fastrail.track.Section`."""
-    return (
+    """The packed :class:`~fastrail.kernels.section_records.PaperSection` of a :class:`fastrail.track.Section`."""
+    return PaperSection(
         _f64(section.limit_x_m), _f64(section.limit_v_m_s), _f64(section.grade_x_m),
         _f64(section.grade), _f64(section.target_x_m), _f64(section.target_v_m_s),
         _f64([section.v_start_m_s]),

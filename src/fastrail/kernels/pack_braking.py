@@ -33,6 +33,7 @@ from .braking import (
 )
 from .coasting import N_COAST_KEY, build_coast_curves
 from .pack import pack_section, pack_vehicle
+from .section_records import CurveSection, EcoSection
 
 BRAKING_METHODS = ("paper", "curve")
 # what a packed section carries: a braking method's tables, or "eco" -- the curve method's plus the
@@ -63,7 +64,7 @@ def brake_law(vehicle):
 
 
 def packed_section(section, vehicle, braking="paper", q=1.0):
-    """The kernel tuple of ``section`` for ``braking``: :func:`fastrail.kernels.pack.pack_section` for
+    """The packed section record (``kernels.section_records``) of ``section`` for ``braking``: :func:`fastrail.kernels.pack.pack_section` for
     ``"paper"``; for ``"curve"`` that plus the curve tables, built for ``vehicle`` at ``q``; for
     ``"eco"`` (a SECTION_KINDS value: the eco regime family) that plus the coasting curves."""
     base = pack_section(section)
@@ -79,7 +80,7 @@ def packed_section(section, vehicle, braking="paper", q=1.0):
     law = np.full(N_LAW, np.nan)
     law[LAW_DECEL_CAP], law[LAW_F_CAP], law[LAW_P_CAP], law[LAW_STEP] = a_cap, f_cap, p_cap, h
     law[LAW_V_TOP] = max(float(np.max(base[1])), float(base[6][0]))
-    sec = (*base, np.zeros(int(offsets[-1])), offsets, np.zeros(tgt_x.shape[0]), law)
+    sec = CurveSection(*base, np.zeros(int(offsets[-1])), offsets, np.zeros(tgt_x.shape[0]), law)
     body = pack_vehicle(vehicle).body
     status = build_curves(sec, float(q), body.rot_factor * body.mass_kg, body.mass_kg * body.gravity_m_s2,
                           body.res_const_n, body.res_linear_n_s_m, body.res_quad_n_s2_m2)
@@ -88,7 +89,7 @@ def packed_section(section, vehicle, braking="paper", q=1.0):
     assert law[KEY_Q] == q
     if braking == "eco":
         key = np.full(N_COAST_KEY, np.nan)
-        sec = (*sec, np.zeros(int(offsets[-1])), np.zeros(tgt_x.shape[0]), key)
+        sec = EcoSection(*sec, np.zeros(int(offsets[-1])), np.zeros(tgt_x.shape[0]), key)
         build_coast_curves(sec, body.rot_factor * body.mass_kg, body.mass_kg * body.gravity_m_s2, body.res_const_n,
                            body.res_linear_n_s_m, body.res_quad_n_s2_m2)
     return sec

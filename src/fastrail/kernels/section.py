@@ -34,9 +34,8 @@ from .braking import (
     ensure_curves,
     section_parts,
     time_to_distance,
-    uses_curves,
 )
-from .coasting import coast_parts, ensure_coast, uses_coast
+from .coasting import coast_parts, ensure_coast
 from .layout import (
     NREC,
     REC_A,
@@ -80,6 +79,7 @@ from .powertrain import (
     table,
     traction_force_max,
 )
+from .section_records import uses_coast, uses_curves
 
 EPS_X = 1e-6  # [m] positions closer than this are the same point
 EPS_V = 1e-9  # [m/s]
