@@ -81,8 +81,10 @@ def test_optimal_allocation_equalises_the_hold_speed(level_allocation):
 @pytest.mark.parametrize("case", ["level_allocation", "graded_allocation", "mixed_allocation"])
 def test_optimal_allocation_meets_the_total_and_never_costs_more(case, request):
     veh, trk, a = request.getfixturevalue(case)
-    assert a.optimal.running_time_s == pytest.approx(a.uniform.running_time_s, abs=1e-3 * len(trk.sections))
-    assert a.optimal.running_time_s == pytest.approx(a.total_time_s, abs=1e-3 * len(trk.sections))
+    # both splits meet the same total within the searches' t_tol per subsection (so they may differ
+    # from each other by twice that)
+    for split in (a.optimal, a.uniform):
+        assert split.running_time_s == pytest.approx(a.total_time_s, abs=fastrail.SearchSettings().time_tol_s * len(trk.sections))
     assert a.optimal.energy_kwh <= a.uniform.energy_kwh
     for sec, res in zip(trk.sections, a.optimal.sections):
         check_section(veh, sec, res, target=res.target_time_s)
