@@ -27,13 +27,14 @@ from .vehicles.conventional import HydroMechanicVehicle, SimpleVehicle
 from .vehicles.electric import BatteryElectricVehicle, DieselElectricVehicle, ElectricVehicle
 from .vehicles.hybrid import HybridVehicle
 from .vehicles.resistance import Davis, Sauthoff, Strahl, Wende
+from .vehicles.maps import EfficiencyMap, EngineFuelMap
 from .vehicles.tractive_effort import TractiveEffortVehicle
 
 __version__ = "0.1.0"
 
 __all__ = [
-    "Battery", "BatteryElectricVehicle", "Comparison", "DieselElectricVehicle", "DPGrid", "Davis", "ElectricVehicle",
-    "Engine", "FastrailError", "Gearbox", "HybridVehicle", "HydroMechanicVehicle", "InfeasibleError",
+    "Battery", "BatteryElectricVehicle", "Comparison", "DieselElectricVehicle", "DPGrid", "Davis", "EfficiencyMap",
+    "ElectricVehicle", "Engine", "EngineFuelMap", "FastrailError", "Gearbox", "HybridVehicle", "HydroMechanicVehicle", "InfeasibleError",
     "JourneyResult", "MotorGenerator", "Sauthoff", "SearchSettings", "SectionResult", "SimpleVehicle",
     "SimulationError", "Strahl", "SweepResult", "TimeAllocation", "TorqueConverter", "Track", "Trajectory",
     "TractiveEffortVehicle", "Wende", "allocate_time", "compare", "evaluate_section", "format_gaps",

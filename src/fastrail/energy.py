@@ -566,6 +566,18 @@ def _hydro(traj, diesel, hybrid):
     return q
 
 
+def _traction_loss(traj, vehicle, wt):
+    """(1 / efficiency - 1) x wheel work; a tractive-effort vehicle's efficiency map is evaluated per
+    step at its mean speed and traction force (exact for steps of one phase; a step split by an event
+    takes the step's mean for each of its phases)."""
+    if getattr(vehicle, "efficiency_map", None) is None:
+        return wt * (1.0 / vehicle.efficiency - 1.0)
+    ds, dt, f = traj.ds_m, traj.dt_s, traj.traction_force_n
+    v = np.divide(ds, dt, out=np.zeros_like(ds), where=dt > 0.0)
+    eta = vehicle.efficiency_at(v, f)
+    return float(np.sum(f * ds * (1.0 / eta - 1.0)))
+
+
 def _simple(traj, vehicle):
     ds = traj.ds_m
     wt = float(np.sum(traj.traction_force_n * ds))
@@ -573,7 +585,7 @@ def _simple(traj, vehicle):
     return {
         "energy_net": float(np.sum(traj.fuel_rate * traj.dt_s)),  # the simple vehicle's "fuel rate" is power
         "regen_credit": vehicle.regen_fraction * wb,
-        "traction_loss": wt * (1.0 / vehicle.efficiency - 1.0),
+        "traction_loss": _traction_loss(traj, vehicle, wt),
         "not_recovered": (1.0 - vehicle.regen_fraction) * wb,
     }
 

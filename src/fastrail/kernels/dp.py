@@ -26,7 +26,8 @@ import numpy as np
 
 from ._jit import jit, jit_inline
 from .families import FAMILY_HYDRO, family_of, has_effort_curve
-from .powertrain import clamp_input_torque, engine_power, fuel_rate, pump_point, simple_force_max, table, traction_force_max
+from .powertrain import (clamp_input_torque, engine_power, fuel_rate, pump_point, simple_force_max, table, table2,
+                         traction_force_max)
 
 INF = np.inf
 KERNEL_STEP_S = 1.0  # the step of kernels.section: its traction limit lags the speed by up to this
@@ -152,7 +153,11 @@ def transition_fuel(veh, f_static, ds, a, dt, vm, f_dyn, out, gear):
                         cap = traction_force_max(drv, veh.effort_force_n, v_lo) if has_effort_curve(veh) else \
                             simple_force_max(drv.force_max_n, drv.power_max_w, v_lo)
                         if f <= cap * (1.0 + 1e-12):
-                            cost = f * ds / drv.efficiency
+                            eff = drv.efficiency
+                            if has_effort_curve(veh):  # its efficiency map at the time-mean speed
+                                eff = table2(vm[t], f, drv.effmap_inv_step_s_m, drv.effmap_inv_step_1_n,
+                                             drv.effmap_n_efforts, veh.efficiency_map)
+                            cost = f * ds / eff
             elif a[t] >= -bdec:
                 cost = idle_rate * dt[t] if hydro else drv.regen_share * f * ds
         out[t] = cost

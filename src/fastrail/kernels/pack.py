@@ -224,6 +224,37 @@ def effort_table(speeds_m_s, forces_n):
     return _f64(tab), n / v_end
 
 
+EFFMAP_GRID_MAX = 200  # most intervals per axis of the efficiency-map table
+
+
+def uniform_axis(points, n_max):
+    """The nodes 0, h, 2 h, ..., x_end of the coarsest uniform grid of at most ``n_max`` intervals with
+    every point of the strictly increasing ``points`` on a node (else ``n_max`` intervals), and 1 / h."""
+    x = np.asarray(points, dtype=np.float64)
+    x_end = float(x[-1])
+    if x_end <= 0.0:
+        return np.array([0.0, 1.0]), 1.0
+    r = x / x_end
+    n = n_max
+    for m in range(1, n_max + 1):
+        u = r * m
+        if np.all(np.abs(u - np.round(u)) <= 1e-9 * m):
+            n = m
+            break
+    return np.arange(n + 1) * (x_end / n), n / x_end
+
+
+def efficiency_map_table(emap):
+    """An :class:`~fastrail.vehicles.maps.EfficiencyMap` on uniform grids from 0 (``uniform_axis``):
+    (row-major table, 1 / speed step [s/m], 1 / effort step [1/N], efforts per row). Its nodes hold the
+    map's bilinear values, so the table is the map exactly where its axes lie on the grids (else it is
+    sampled at EFFMAP_GRID_MAX intervals per axis); a constant map is that constant at every node."""
+    v, inv_dv = uniform_axis(emap.speeds_m_s, EFFMAP_GRID_MAX)
+    f, inv_df = uniform_axis(emap.efforts_n, EFFMAP_GRID_MAX)
+    tab = emap.at(v[:, None], f[None, :])
+    return _f64(np.ravel(tab)), inv_dv, inv_df, f.size
+
+
 def _pack_tractive_effort(veh):
     """The simple family with the effort curve as the traction limit: the force cap is the curve's
     maximum (the adhesion limit it encodes) and there is no separate power cap."""
@@ -232,9 +263,13 @@ def _pack_tractive_effort(veh):
     body = _body(veh, brake_decel_m_s2=veh.brake_decel_m_s2, n_units=1.0, adhesion_force_max_n=float(f.max()),
                  accel_max_m_s2=1e9 if math.isinf(veh.accel_max_m_s2) else veh.accel_max_m_s2,
                  res_const_n=veh.davis_a_n, res_linear_n_s_m=veh.davis_b_n_s_m, res_quad_n_s2_m2=veh.davis_c_n_s2_m2)
-    drive = make(Drive, force_max_n=float(f.max()), power_max_w=math.inf, efficiency=veh.efficiency,
-                 regen_share=veh.regen_fraction, effort_inv_step_s_m=inv_dv)
-    return make_vehicle(SIMPLE, effort_curve=True, body=body, drive=drive, effort_force_n=tab)
+    # the efficiency the kernel reads is the map's (a constant's: its one-node map, the same number)
+    etab, inv_ev, inv_ef, n_ef = efficiency_map_table(veh.efficiency_table)
+    drive = make(Drive, force_max_n=float(f.max()), power_max_w=math.inf,
+                 efficiency=etab[0] if veh.efficiency is None else veh.efficiency,
+                 regen_share=veh.regen_fraction, effort_inv_step_s_m=inv_dv, effmap_inv_step_s_m=inv_ev,
+                 effmap_inv_step_1_n=inv_ef, effmap_n_efforts=n_ef)
+    return make_vehicle(SIMPLE, effort_curve=True, body=body, drive=drive, effort_force_n=tab, efficiency_map=etab)
 
 
 class ConverterModel:

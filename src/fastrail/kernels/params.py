@@ -84,6 +84,10 @@ DRIVE = (
     P("genset_inv_step_1_w", "1/W", "1 / grid step of the generator-set tables over electrical power",
       (SIMPLE,)),
     P("effort_inv_step_s_m", "s/m", "1 / grid step of the tractive-effort table over speed", (SIMPLE,)),
+    P("effmap_inv_step_s_m", "s/m", "1 / speed step of the efficiency-map table", (SIMPLE,)),
+    P("effmap_inv_step_1_n", "1/N", "1 / tractive-effort step of the efficiency-map table", (SIMPLE,)),
+    P("effmap_n_efforts", "-", "tractive-effort nodes of the efficiency-map table (its row length)", (SIMPLE,),
+      2, int),
 )
 
 ENGINE = (
@@ -170,6 +174,9 @@ TABLES = (
     P("effort_force_n", "N", "tractive-effort curve F(v) at the wheel over speed (drive.effort_inv_step_s_m); the "
       "traction limit is min(it, force_max_n, power_max_w / v) in a SimpleEffortParams record; the other records "
       "hold EFFORT_NONE_N and do not read it", (SIMPLE,), EFFORT_NONE_N),
+    P("efficiency_map", "-", "efficiency to the wheel over (speed, tractive effort), row-major by speed, "
+      "drive.effmap_n_efforts per row (drive.effmap_inv_step_s_m, drive.effmap_inv_step_1_n); read in place of "
+      "drive.efficiency by a SimpleEffortParams record only", (SIMPLE,)),
 )
 
 GROUPS = {"body": BODY, "drive": DRIVE, "engine": ENGINE, "transmission": TRANSMISSION,

@@ -28,6 +28,25 @@ def table(x, inv_dx, tab):
 
 
 @jit
+def table2(x, y, inv_dx, inv_dy, ny, tab):
+    """Bilinear interpolation in ``tab``, a row-major table of rows of ``ny`` values over y sampled on
+    the uniform grids 0, dx, 2 dx, ... (rows) and 0, dy, 2 dy, ... (columns), clamped at the edges.
+
+    Branch-free, like :func:`table`. A table whose four corners of a cell are equal returns that
+    value exactly (a constant map is the constant, bit for bit).
+    """
+    nx = tab.shape[0] // ny - 1
+    u = min(max(x * inv_dx, 0.0), float(nx))
+    i = min(int(u), nx - 1)
+    w = min(max(y * inv_dy, 0.0), float(ny - 1))
+    j = min(int(w), ny - 2)
+    k = i * ny + j
+    lo = tab[k] + (w - j) * (tab[k + 1] - tab[k])
+    hi = tab[k + ny] + (w - j) * (tab[k + ny + 1] - tab[k + ny])
+    return lo + (u - i) * (hi - lo)
+
+
+@jit
 def clamp_input_torque(t, w_e, w_max, t_in_max):
     """Available gearbox input torque: 0 above the engine's maximum speed, else in [0, t_in_max]."""
     if w_e > w_max:

@@ -77,6 +77,7 @@ from .powertrain import (
     shift,
     simple_force_max,
     table,
+    table2,
     traction_force_max,
 )
 
@@ -168,7 +169,7 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
     tq_t, av_t, ct_t = veh.full_load_torque_nm, veh.available_torque_nm, veh.converter_turbine_torque_nm
     c_tr, c_trl, ocv_t = veh.converter_torque_ratio, veh.converter_tr_capacity, veh.ocv_v
     de_fuel, de_speed = veh.genset_fuel_kg_s, veh.genset_speed_rad_s
-    effort = veh.effort_force_n
+    effort, effmap = veh.effort_force_n, veh.efficiency_map
     effort_on = has_effort_curve(veh)  # a compile-time constant, like the family
     lim_x, lim_v, grd_x, grd_g, tgt_x, tgt_v, v_init = section_parts(sec)
     # braking curves from the real brake (kernels.braking): a compile-time constant of the section type
@@ -554,7 +555,13 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
                     t_eng = p_e / w_eng
                 else:
                     # electric traction: wheel work / efficiency from the supply, plus the auxiliaries
-                    p_sup = f_net * (v + 0.5 * a * tau) / drv.efficiency + drv.aux_power_w  # = (f_net ds / eff) / tau + aux
+                    eff = drv.efficiency
+                    if effort_on:
+                        # the tractive-effort vehicle's efficiency map at the phase's mean speed and force
+                        # (a constant efficiency is a constant map: the same number, bit for bit)
+                        eff = table2(v + 0.5 * a * tau, f_net, drv.effmap_inv_step_s_m, drv.effmap_inv_step_1_n,
+                                     drv.effmap_n_efforts, effmap)
+                    p_sup = f_net * (v + 0.5 * a * tau) / eff + drv.aux_power_w  # = (f_net ds / eff) / tau + aux
                     if genset:
                         step_cost += table(p_sup, de_inv, de_fuel) * tau
                         w_eng = table(p_sup, de_inv, de_speed)
@@ -565,9 +572,9 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
                         p_batt = p_sup
                         i_b = battery_current(p_batt, u0, bat.resistance_ohm)
                     else:
-                        step_cost += f_net * ds / drv.efficiency
+                        step_cost += f_net * ds / eff
                         step_cost += drv.aux_power_w * tau
-                        e_sup += f_net * ds / drv.efficiency + drv.aux_power_w * tau
+                        e_sup += f_net * ds / eff + drv.aux_power_w * tau
             else:
                 if f_net < 0.0:
                     step_wb -= f_net * ds

@@ -540,17 +540,57 @@ class EffortCurveTraction(SimpleTraction):
     """
 
     effort: UniformTable = None
+    efficiency_map: "UniformTable2" = None
 
     @classmethod
     def of(cls, vehicle):
         packed = pack_vehicle(vehicle)
         return cls(force_max_n=float(max(f for _, f in vehicle.effort_curve)), power_max_w=math.inf,
                    efficiency=vehicle.efficiency, regen_fraction=vehicle.regen_fraction,
-                   effort=UniformTable.from_packed(packed.effort_force_n, packed.drive.effort_inv_step_s_m))
+                   effort=UniformTable.from_packed(packed.effort_force_n, packed.drive.effort_inv_step_s_m),
+                   efficiency_map=UniformTable2.from_packed(packed))
 
     def max_traction_force_n(self, gear, v_m_s):
         """The effort curve at ``v_m_s`` (within the force cap, its own maximum) [N]."""
         return min(super().max_traction_force_n(gear, v_m_s), self.effort(v_m_s))
+
+    def phase_cost(self, demand, soc, boost):
+        """As the simple vehicle's, the efficiency the map's at the phase's mean speed and wheel force
+        (a constant efficiency is its one-value map)."""
+        work = demand.wheel_force_n * demand.distance_m
+        if demand.pulling:
+            return PhaseCost(fuel=work / self.efficiency_map(demand.v_mean_m_s, demand.wheel_force_n))
+        return super().phase_cost(demand, soc, boost)
+
+
+@dataclass(frozen=True)
+class UniformTable2:
+    """A map over (x, y) sampled on the uniform grids 0, dx, ... and 0, dy, ..., bilinear in between and
+    held at the edges: the packed efficiency map of a tractive-effort vehicle
+    (``fastrail.kernels.pack.efficiency_map_table``), written with the kernel's operations."""
+
+    inv_dx: float
+    inv_dy: float
+    rows: tuple  # rows[i][j] at x = i dx, y = j dy
+
+    @classmethod
+    def from_packed(cls, packed):
+        d = packed.drive
+        n = int(d.effmap_n_efforts)
+        flat = [float(x) for x in packed.efficiency_map]
+        return cls(float(d.effmap_inv_step_s_m), float(d.effmap_inv_step_1_n),
+                   tuple(tuple(flat[k:k + n]) for k in range(0, len(flat), n)))
+
+    def __call__(self, x, y):
+        nx, ny = len(self.rows) - 1, len(self.rows[0]) - 1
+        u = min(max(x * self.inv_dx, 0.0), float(nx))
+        i = min(int(u), nx - 1)
+        w = min(max(y * self.inv_dy, 0.0), float(ny))
+        j = min(int(w), ny - 1)
+        r0, r1 = self.rows[i], self.rows[i + 1]
+        lo = r0[j] + (w - j) * (r0[j + 1] - r0[j])
+        hi = r1[j] + (w - j) * (r1[j + 1] - r1[j])
+        return lo + (u - i) * (hi - lo)
 
 
 @dataclass(frozen=True)

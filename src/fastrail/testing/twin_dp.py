@@ -16,6 +16,7 @@ import numpy as np
 
 from ..kernels.pack import pack_vehicle
 from ..vehicles.components import GRAVITY_M_S2
+from .twin import UniformTable2
 from ..vehicles.conventional import SimpleVehicle
 from ..vehicles.tractive_effort import TractiveEffortVehicle
 
@@ -187,7 +188,12 @@ def transition_cost_reference(problem, i, j, k, diesel):
                 cap = veh.force_max_n(v_slow)  # the effort curve (numpy.interp)
             else:
                 cap = min(veh.force_max_n, veh.power_max_w / v_slow) if v_slow > 0.0 else veh.force_max_n
-            return (force * p.ds / veh.efficiency, dt) if force <= cap * (1.0 + 1e-12) else None
+            if force > cap * (1.0 + 1e-12):
+                return None
+            eff = veh.efficiency
+            if isinstance(veh, TractiveEffortVehicle):  # its (packed) efficiency map at the time-mean speed
+                eff = UniformTable2.from_packed(pack_vehicle(veh))(v_mean, force)
+            return force * p.ds / eff, dt
         options = diesel.gear_options(force, v_mean) or diesel.gear_options(force, v_slow)
         return (min(options)[0] * dt, dt) if options else None
     if a < -veh.brake_decel_m_s2:

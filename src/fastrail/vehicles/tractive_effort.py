@@ -20,6 +20,7 @@ from ..errors import FastrailError
 from . import resistance as res
 from .base import VehicleKind
 from .components import GRAVITY_M_S2
+from .maps import EfficiencyMap
 
 
 @dataclass(frozen=True)
@@ -44,8 +45,15 @@ class TractiveEffortVehicle(VehicleKind):
         Full (service) braking deceleration, positive [m/s^2].
     resistance : Davis, Strahl, Sauthoff, Wende or Composite
         The running-resistance law (``fastrail.vehicles.resistance``), applied to ``mass_kg``.
-    efficiency : float
-        Constant efficiency from energy input to the wheel [-].
+    efficiency : float, optional
+        Constant efficiency from energy input to the wheel [-]. Default: 1.0 when no
+        ``efficiency_map`` is given.
+    efficiency_map : EfficiencyMap or dict, optional
+        Efficiency over (speed, tractive effort) instead of the constant
+        (:class:`fastrail.vehicles.maps.EfficiencyMap`, or a dict of its three fields). Exactly one
+        of ``efficiency`` and ``efficiency_map`` is in effect: giving both is an error; with a map,
+        ``efficiency`` is None. Each step's traction energy is its wheel work / the map at the
+        step's mean speed and its traction force.
     regen_fraction : float
         Share of the braking work at the wheel recovered [-].
     speed_max_m_s : float
@@ -61,11 +69,12 @@ class TractiveEffortVehicle(VehicleKind):
     effort_curve: tuple
     brake_decel_m_s2: float
     resistance: object
-    efficiency: float = 1.0
+    efficiency: float = None
     regen_fraction: float = 0.0
     speed_max_m_s: float = 100.0
     accel_max_m_s2: float = math.inf
     name: str = "tractive-effort"
+    efficiency_map: object = None
 
     kind = "tractive-effort"
     cost_is_energy = True
@@ -85,7 +94,28 @@ class TractiveEffortVehicle(VehicleKind):
         val.number("resistance: Davis A", a, 0.0, 0.05 * mass * GRAVITY_M_S2)  # <= 5 % of the weight
         val.number("resistance: Davis B", b, 0.0, 1e6)
         val.number("resistance: Davis C", c, 0.0, 1e5)
-        object.__setattr__(self, "efficiency", val.number("efficiency", self.efficiency, 0.01, 1.0))
+        if self.efficiency_map is None:
+            eff = 1.0 if self.efficiency is None else self.efficiency
+            object.__setattr__(self, "efficiency", val.number("efficiency", eff, 0.01, 1.0))
+        else:
+            if self.efficiency is not None:
+                raise FastrailError(f"efficiency = {self.efficiency!r} and efficiency_map are exclusive: give one "
+                                    "(efficiency=None with a map)")
+            m = self.efficiency_map
+            if isinstance(m, dict):
+                unknown = set(m) - {"speeds_m_s", "efforts_n", "efficiency"}
+                if unknown:
+                    raise FastrailError(f"efficiency_map has no field {sorted(unknown)} (it has speeds_m_s, "
+                                        "efforts_n, efficiency)")
+                try:
+                    m = EfficiencyMap(**m)
+                except TypeError:
+                    raise FastrailError("efficiency_map needs speeds_m_s, efforts_n and efficiency, got "
+                                        f"{sorted(m)}") from None
+            if not isinstance(m, EfficiencyMap):
+                raise FastrailError("efficiency_map must be a fastrail.EfficiencyMap or a dict of speeds_m_s, "
+                                    f"efforts_n and efficiency, got {type(m).__name__}")
+            object.__setattr__(self, "efficiency_map", m)
         object.__setattr__(self, "regen_fraction", val.number("regen_fraction", self.regen_fraction, 0.0, 1.0))
         object.__setattr__(self, "speed_max_m_s", val.number("speed_max_m_s", self.speed_max_m_s, 1.0, 150.0))
         if self.accel_max_m_s2 != math.inf:
@@ -120,6 +150,19 @@ class TractiveEffortVehicle(VehicleKind):
     @property
     def davis_c_n_s2_m2(self):
         return self.davis_coefficients[2]
+
+    @property
+    def efficiency_table(self):
+        """The efficiency in effect as a map (a constant efficiency: its one-node map)."""
+        return EfficiencyMap.constant(self.efficiency) if self.efficiency_map is None else self.efficiency_map
+
+    def efficiency_at(self, v_m_s, force_n):
+        """Efficiency from the energy input to the wheel at speed ``v_m_s`` [m/s] and tractive effort
+        ``force_n`` [N] (the constant, or the map interpolated bilinearly and clamped) [-]."""
+        if self.efficiency_map is None:
+            return self.efficiency if np.ndim(v_m_s) == 0 and np.ndim(force_n) == 0 else \
+                np.full(np.broadcast(np.asarray(v_m_s), np.asarray(force_n)).shape, self.efficiency)
+        return self.efficiency_map.at(v_m_s, force_n)
 
     def force_max_n(self, v_m_s):
         """Maximum tractive effort at speed ``v_m_s`` [N]: the curve interpolated linearly, constant
