@@ -28,12 +28,13 @@ from .vehicles.electric import BatteryElectricVehicle, DieselElectricVehicle, El
 from .vehicles.hybrid import HybridVehicle
 from .vehicles.resistance import Davis, Sauthoff, Strahl, Wende
 from .vehicles.maps import EfficiencyMap, EngineFuelMap
-from .vehicles.tractive_effort import TractiveEffortVehicle
+from .vehicles.tractive_effort import DieselTractiveEffortVehicle, TractiveEffortVehicle
 
 __version__ = "0.1.0"
 
 __all__ = [
-    "Battery", "BatteryElectricVehicle", "Comparison", "DieselElectricVehicle", "DPGrid", "Davis", "EfficiencyMap",
+    "Battery", "BatteryElectricVehicle", "Comparison", "DieselElectricVehicle",
+    "DieselTractiveEffortVehicle", "DPGrid", "Davis", "EfficiencyMap",
     "ElectricVehicle", "Engine", "EngineFuelMap", "FastrailError", "Gearbox", "HybridVehicle", "HydroMechanicVehicle", "InfeasibleError",
     "JourneyResult", "MotorGenerator", "Sauthoff", "SearchSettings", "SectionResult", "SimpleVehicle",
     "SimulationError", "Strahl", "SweepResult", "TimeAllocation", "TorqueConverter", "Track", "Trajectory",

@@ -37,7 +37,7 @@ from .vehicles.conventional import HydroMechanicVehicle, SimpleVehicle
 from .vehicles.electric import BatteryElectricVehicle, DieselElectricVehicle, ElectricVehicle
 from .vehicles.hybrid import HybridVehicle
 from .vehicles.resistance import law_from_dict
-from .vehicles.tractive_effort import TractiveEffortVehicle
+from .vehicles.tractive_effort import DieselTractiveEffortVehicle, TractiveEffortVehicle
 
 __all__ = ["EnergyFlow", "FlowLine", "dwell_flow", "journey_flow", "section_flow", "vehicle_from_json"]
 
@@ -206,6 +206,21 @@ def _layout(kind):
             _WHEEL,
             ("braking", _FRICTION_BRAKE),
         ]
+    if kind == "diesel-tractive-effort":
+        return [
+            ("engine (% of the fuel's chemical energy)", [
+                ("fuel", "in", "fuel: chemical energy, fuel mass x LHV"),
+                ("engine_loss", "loss", "engine: all its losses (the fuel map does not split them)"),
+                ("aux_mechanical", "out", "auxiliaries, driven by the engine"),
+                ("engine_to_drive", "out", "engine work to the traction chain (traction)"),
+                _STANDING,
+            ]),
+            ("traction chain -> wheel", [
+                ("engine_to_drive", "in", "engine work to the traction chain (traction)"), _TRACTION_LOSS, _TRACTION_OUT,
+            ]),
+            _WHEEL,
+            ("braking", _FRICTION_BRAKE),
+        ]
     raise FastrailError(f"no energy-flow account for vehicle kind {kind!r}")
 
 
@@ -349,6 +364,9 @@ def _vehicle(d):
     if kind == "tractive-effort":
         return TractiveEffortVehicle(**{**d, "effort_curve": tuple(tuple(p) for p in d["effort_curve"]),
                                         "resistance": law_from_dict(d["resistance"])})
+    if kind == "diesel-tractive-effort":
+        return DieselTractiveEffortVehicle(**{**d, "effort_curve": tuple(tuple(p) for p in d["effort_curve"]),
+                                              "resistance": law_from_dict(d["resistance"])})
     raise FastrailError(f"no energy-flow account for vehicle kind {kind!r}")
 
 
@@ -433,6 +451,8 @@ def section_flow(section, vehicle, title=None):
         q.update(_electric(traj, section, vehicle, kind))
     elif kind == "diesel-electric":
         q.update(_diesel_electric(traj, vehicle))
+    elif kind == "diesel-tractive-effort":
+        q.update(_diesel_effort(traj, vehicle))
     else:
         raise FastrailError(f"no energy-flow account for vehicle kind {kind!r}")
     if title is None:
@@ -634,6 +654,19 @@ def _diesel_electric(traj, vehicle):
     }
 
 
+def _diesel_effort(traj, vehicle):
+    """The diesel tractive-effort vehicle: its fuel map has no split of the engine's losses, so the
+    engine block is fuel energy in, engine work out (wheel work / efficiency + auxiliaries, from the
+    trajectory and the efficiency) and the rest its loss; the drive block splits the engine work."""
+    dt, ds = traj.dt_s, traj.ds_m
+    fuel = float(np.sum(traj.fuel_rate * dt)) * vehicle.engine.fuel_lhv_j_kg
+    wt = float(np.sum(traj.traction_force_n * ds))
+    loss = _traction_loss(traj, vehicle, wt)
+    aux = vehicle.aux_power_w * float(np.sum(dt))
+    return {"fuel": fuel, "engine_loss": fuel - (wt + loss + aux), "engine_to_drive": wt + loss,
+            "traction_loss": loss, "aux_mechanical": aux, "friction_brake": float(np.sum(traj.braking_force_n * ds))}
+
+
 # --- standing and journeys -----------------------------------------------------------------------
 
 
@@ -687,6 +720,10 @@ def dwell_flow(journey, vehicle):
         q.update(friction_loss=n * eng.friction_w(_least_fuel_speed(vehicle.engine, p_e)) * t,
                  aux_const=n * eng.p_aux * t, aux_cooling=n * eng.p_m * p_e * t, engine_to_shaft=gen_shaft * t,
                  generator_loss=(gen_shaft - vehicle.aux_power_w) * t, aux_electric=vehicle.aux_power_w * t)
+    elif kind == "diesel-tractive-effort":
+        fuel = journey.dwell_fuel_kg * vehicle.engine.fuel_lhv_j_kg
+        aux = vehicle.aux_power_w * t
+        q.update(fuel=fuel, fuel_standing=fuel, engine_loss=fuel - aux, aux_mechanical=aux)
     elif kind == "electric":
         q.update(supply_net=journey.dwell_energy_j, aux_electric=journey.dwell_aux_j)
     elif kind == "battery-electric":

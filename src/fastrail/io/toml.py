@@ -20,6 +20,8 @@ from ..vehicles.components import Battery, Engine, Gearbox, MotorGenerator, Torq
 from ..vehicles.conventional import HydroMechanicVehicle, SimpleVehicle
 from ..vehicles.electric import ELECTRIC_KINDS, BatteryElectricVehicle, DieselElectricVehicle, ElectricVehicle
 from ..vehicles.hybrid import HybridVehicle
+from ..vehicles.resistance import law_from_dict
+from ..vehicles.tractive_effort import DieselTractiveEffortVehicle, TractiveEffortVehicle
 from .files import read_track_file, read_vehicle_file
 
 _DATA = Path(__file__).resolve().parents[1] / "data"
@@ -82,7 +84,7 @@ def load_vehicle(name_or_path):
     HydroMechanicVehicle, HybridVehicle, SimpleVehicle, an electric vehicle or TractiveEffortVehicle
     """
     if isinstance(name_or_path, (HydroMechanicVehicle, SimpleVehicle)) or getattr(name_or_path, "kind", "") in (
-            "hybrid", "electric", "diesel-electric", "battery-electric", "tractive-effort"):
+            "hybrid", "electric", "diesel-electric", "battery-electric", "tractive-effort", "diesel-tractive-effort"):
         return name_or_path
     path = Path(str(name_or_path))
     if path.suffix.lower() in (".yaml", ".yml", ".json"):
@@ -105,12 +107,15 @@ def vehicle_from_dict(doc, where="vehicle"):
     if kind in ("electric", "diesel-electric", "battery-electric"):
         return electric_from_dict(doc, where)
     top = {k: v for k, v in doc.items() if k not in ("kind", "description", "sources")}
+    if kind in ("tractive-effort", "diesel-tractive-effort"):
+        return _effort_from_dict(top, kind, where)
     if kind == "simple":
         values = split_table(top, "vehicle", where, _SIMPLE_KEYS, required=True)
         return SimpleVehicle(**values)
     if kind != "hydro-mechanic":
         raise FastrailError(f"{where}: kind must be 'hydro-mechanic', 'hybrid', 'simple', 'electric', "
-                            f"'diesel-electric' or 'battery-electric', got {kind!r}")
+                            f"'diesel-electric', 'battery-electric', 'tractive-effort' or 'diesel-tractive-effort', "
+                            f"got {kind!r}")
     val.known_keys(where, top, {"name", "vehicle", "engine", "converter", "gearbox"})
     values = split_table(top, "vehicle", where, _VEHICLE_KEYS, required=True)
     parts = _complete_tables(top, where, (("engine", Engine), ("converter", TorqueConverter), ("gearbox", Gearbox)))
@@ -120,6 +125,37 @@ def vehicle_from_dict(doc, where="vehicle"):
     if "name" in top:
         values["name"] = top["name"]
     return HydroMechanicVehicle(**values, **parts)
+
+def _effort_from_dict(top, kind, where):
+    """A tractive-effort vehicle (``kind = "tractive-effort"``) or its diesel (``"diesel-tractive-effort"``):
+    ``[vehicle]`` its scalar fields and ``effort_curve = [[v_m_s, F_n], ...]``, ``[resistance]`` the
+    fields of one law (``fastrail.vehicles.resistance``, e.g. Davis ``a_n``, ``b_n_s_m``, ``c_n_s2_m2``),
+    optionally ``[efficiency_map]`` (``speeds_m_s``, ``efforts_n``, ``efficiency``) in place of
+    ``vehicle.efficiency``, and for the diesel ``[engine]`` (``power_w``, ``fuel_kg_s``, ``fuel_lhv_j_kg``)."""
+    diesel = kind == "diesel-tractive-effort"
+    cls = DieselTractiveEffortVehicle if diesel else TractiveEffortVehicle
+    tables = {"vehicle", "resistance", "efficiency_map"} | ({"engine"} if diesel else set())
+    val.known_keys(where, top, {"name"} | tables)
+    keys = {f.name for f in dataclasses.fields(cls)} - {"name", "resistance", "efficiency_map", "engine"}
+    values = split_table(top, "vehicle", where, keys, required=True)
+    law = split_table(top, "resistance", where, set(top.get("resistance", {}) or {}), required=True)
+    try:
+        values["resistance"] = law_from_dict(law)
+    except FastrailError as exc:
+        raise FastrailError(f"{where}: [resistance]: {exc}") from None
+    except TypeError as exc:
+        raise FastrailError(f"{where}: [resistance]: {exc}") from None
+    if "efficiency_map" in top:
+        values["efficiency_map"] = split_table(top, "efficiency_map", where, {"speeds_m_s", "efforts_n", "efficiency"})
+    if diesel:
+        values["engine"] = split_table(top, "engine", where, {"power_w", "fuel_kg_s", "fuel_lhv_j_kg"}, required=True)
+    if "name" in top:
+        values["name"] = top["name"]
+    try:
+        return _build(where, cls, values)
+    except FastrailError as exc:
+        raise FastrailError(f"{where}: {exc}") from None
+
 
 def _complete_tables(top, where, tables):
     """Build each (table name, dataclass) from its TOML table, which must give every field."""

@@ -25,6 +25,7 @@ import math
 import numpy as np
 
 from ._jit import jit, jit_inline
+from .codes import SRC_GENSET
 from .families import FAMILY_HYDRO, family_of, has_effort_curve
 from .powertrain import (clamp_input_torque, engine_power, fuel_rate, pump_point, simple_force_max, table, table2,
                          traction_force_max)
@@ -131,6 +132,9 @@ def transition_fuel(veh, f_static, ds, a, dt, vm, f_dyn, out, gear):
     hydro = family_of(veh) >= FAMILY_HYDRO
     amax, bdec = body.accel_max_m_s2, body.brake_decel_m_s2
     idle_rate = 0.0
+    # the diesel tractive-effort vehicle (the diesel-electric's generator-set tables over engine power)
+    genset = has_effort_curve(veh) and drv.supply == SRC_GENSET
+    aux_rate = table(drv.aux_power_w, drv.genset_inv_step_1_w, veh.genset_fuel_kg_s)
     if hydro:
         w_idle = eng.idle_speed_rad_s
         idle_rate = body.n_units * fuel_rate(eng, w_idle, engine_power(0.0, w_idle, eng))
@@ -158,8 +162,13 @@ def transition_fuel(veh, f_static, ds, a, dt, vm, f_dyn, out, gear):
                                 eff = table2(vm[t], f, drv.effmap_inv_step_s_m, drv.effmap_inv_step_1_n,
                                              drv.effmap_n_efforts, veh.efficiency_map)
                             cost = f * ds / eff
+                            if genset:  # a diesel's fuel map at engine power = wheel power / eff + aux
+                                cost = table(f * vm[t] / eff + drv.aux_power_w, drv.genset_inv_step_1_w,
+                                             veh.genset_fuel_kg_s) * dt[t]
             elif a[t] >= -bdec:
                 cost = idle_rate * dt[t] if hydro else drv.regen_share * f * ds
+                if genset:  # the engine drives the auxiliaries alone
+                    cost = aux_rate * dt[t]
         out[t] = cost
         gear[t] = g
 

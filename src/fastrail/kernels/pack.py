@@ -269,7 +269,25 @@ def _pack_tractive_effort(veh):
                  efficiency=etab[0] if veh.efficiency is None else veh.efficiency,
                  regen_share=veh.regen_fraction, effort_inv_step_s_m=inv_dv, effmap_inv_step_s_m=inv_ev,
                  effmap_inv_step_1_n=inv_ef, effmap_n_efforts=n_ef)
-    return make_vehicle(SIMPLE, effort_curve=True, body=body, drive=drive, effort_force_n=tab, efficiency_map=etab)
+    fields = dict(body=body, effort_force_n=tab, efficiency_map=etab)
+    if getattr(veh, "engine", None) is not None:
+        # a diesel with an engine fuel map: the diesel-electric vehicle's generator-set mechanism, with
+        # the engine power (wheel power / efficiency + auxiliaries) in place of the electrical power
+        fuel, speed, inv_dp = engine_fuel_tables(veh)
+        drive = drive._replace(supply=SRC_GENSET, generator_efficiency=1.0, aux_power_w=veh.aux_power_w,
+                               genset_inv_step_1_w=inv_dp)
+        fields.update(genset_fuel_kg_s=fuel, genset_speed_rad_s=speed)
+    return make_vehicle(SIMPLE, effort_curve=True, drive=drive, **fields)
+
+
+def engine_fuel_tables(veh):
+    """A diesel tractive-effort vehicle's fuel rate [kg/s] over engine power on a uniform grid from 0 to
+    GENSET_SPAN x the largest power its curve can demand (at least the map's last power), the fuel map
+    continued beyond its last point along its last segment; an engine speed table of ones (the map has
+    no speeds: the records show 1 rad/s and the engine power as the torque); 1 / the grid step [1/W]."""
+    p_top = max(veh.engine.power_w[-1], GENSET_SPAN * veh.max_engine_power_w())
+    grid = np.linspace(0.0, p_top, GENSET_GRID)
+    return _f64(veh.engine.fuel_rate_kg_s(grid)), _f64(np.ones(GENSET_GRID)), (GENSET_GRID - 1) / p_top
 
 
 class ConverterModel:

@@ -26,6 +26,7 @@ from ..kernels.search import optimise_braking, optimise_section_fallback, optimi
 from ..kernels.section import NO_COAST, run, simulate
 from ..results import SectionResult, Trajectory
 from ..vehicles import electric as el
+from ..vehicles.tractive_effort import DieselTractiveEffortVehicle
 from .inputs import section_label
 
 
@@ -47,8 +48,9 @@ def idle_fuel_rate_kg_s(vehicle):
     if vehicle.cost_is_energy:
         return 0.0
     veh = pack_vehicle(vehicle)
-    if isinstance(vehicle, el.DieselElectricVehicle):
-        # the generator set feeding the electrical auxiliaries (idle without them)
+    if isinstance(vehicle, (el.DieselElectricVehicle, DieselTractiveEffortVehicle)):
+        # the generator set feeding the electrical auxiliaries (idle without them); a diesel
+        # tractive-effort vehicle's engine driving its auxiliaries, from the same table over power
         table = veh.genset_fuel_kg_s
         return float(np.interp(vehicle.aux_power_w, np.arange(table.size) / veh.drive.genset_inv_step_1_w, table))
     eng, mg = veh.engine, veh.mg

@@ -383,7 +383,9 @@ def _lam_scale(vehicle, problem):
         return float(veh.drive.power_max_w)
     if isinstance(vehicle, TractiveEffortVehicle):  # the largest wheel power of its effort curve
         v = np.linspace(0.0, vehicle.speed_max_m_s, 301)
-        return float(np.max(traction_envelope(veh, v) * v))
+        p_max = float(np.max(traction_envelope(veh, v) * v))
+        # a diesel's cost is fuel: its fuel rate at that power
+        return p_max if vehicle.cost_is_energy else float(vehicle.engine.fuel_rate_kg_s(p_max))
     return float(veh.body.n_units * veh.engine.fuel_k_kg_j * 300e3)
 
 
@@ -485,7 +487,7 @@ def optimal_reference(vehicle, track, index, target_time_s, grid=None, refine=Tr
             refined_cost = hull_cost(f2, s2, target)
             change = (refined_cost - cost) / abs(cost) if cost != 0.0 else float("nan")
     speed, force, gear, regime, dt = profile_of(problem, fast.nodes)
-    simple = isinstance(model, (SimpleVehicle, TractiveEffortVehicle))
+    simple = isinstance(model, (SimpleVehicle, TractiveEffortVehicle)) and model.cost_is_energy
     nan = float("nan")
     bracket = (fast.time_s, fast.fuel, fast.lam) + ((slow.time_s, slow.fuel, slow.lam) if slow else (nan, nan, nan))
     return OptimalReference(
@@ -603,7 +605,7 @@ def optimality_gaps(vehicle, track, journey, n_jobs=2, grid=None, refine=True, i
     vehicle, track = as_vehicle(vehicle), as_track(track)
     grid = _grid(grid)
     n_jobs = check_n_jobs(n_jobs)
-    simple = isinstance(vehicle, (SimpleVehicle, TractiveEffortVehicle))
+    simple = isinstance(vehicle, (SimpleVehicle, TractiveEffortVehicle)) and vehicle.cost_is_energy
     by_index = {s.index: s for s in journey.sections}
     wanted = sorted(by_index) if indices is None else [val.integer("indices[]", i, 0, len(track.sections) - 1)
                                                        for i in indices]

@@ -92,7 +92,7 @@ from ..kernels.pack import max_steps_for, pack_vehicle
 from ..results import BATTERY_FIELDS, ELECTRIC_FIELDS, HYBRID_FIELDS, TRAJECTORY_FIELDS
 from ..vehicles.components import GRAVITY_M_S2, RPM
 from ..vehicles.conventional import HydroMechanicVehicle, SimpleVehicle
-from ..vehicles.tractive_effort import TractiveEffortVehicle
+from ..vehicles.tractive_effort import DieselTractiveEffortVehicle, TractiveEffortVehicle
 from .twin_braking import ON_CURVE_REL_TOL as CURVE_ON_REL_TOL
 from .twin_braking import BrakingCurves, CoastingCurves
 
@@ -561,6 +561,36 @@ class EffortCurveTraction(SimpleTraction):
         if demand.pulling:
             return PhaseCost(fuel=work / self.efficiency_map(demand.v_mean_m_s, demand.wheel_force_n))
         return super().phase_cost(demand, soc, boost)
+
+
+@dataclass(frozen=True)
+class DieselEffortCurveTraction(EffortCurveTraction):
+    """The diesel tractive-effort vehicle (``fastrail.DieselTractiveEffortVehicle``): the effort curve and
+    efficiency (map) of :class:`EffortCurveTraction`, the fuel of the diesel-electric vehicle's generator
+    set (:meth:`ElectricTraction.genset_phase`, the set's efficiency 1): the engine delivers wheel power /
+    efficiency + auxiliaries pulling, the auxiliaries alone otherwise; the packed fuel table over engine
+    power (``fastrail.kernels.pack.engine_fuel_tables``)."""
+
+    aux_power_w: float = 0.0
+    genset_fuel: UniformTable = None
+    genset_speed: UniformTable = None
+    generator_efficiency: float = 1.0
+
+    @classmethod
+    def of(cls, vehicle):
+        packed = pack_vehicle(vehicle)
+        base = EffortCurveTraction.of(vehicle)
+        step = packed.drive.genset_inv_step_1_w
+        return cls(**base.__dict__, aux_power_w=vehicle.aux_power_w,
+                   genset_fuel=UniformTable.from_packed(packed.genset_fuel_kg_s, step),
+                   genset_speed=UniformTable.from_packed(packed.genset_speed_rad_s, step))
+
+    def phase_cost(self, demand, soc, boost):
+        if demand.pulling:
+            eff = self.efficiency_map(demand.v_mean_m_s, demand.wheel_force_n)
+            p_engine = demand.wheel_force_n * demand.v_mean_m_s / eff + self.aux_power_w
+            return ElectricTraction.genset_phase(self, p_engine, demand.duration_s)
+        return ElectricTraction.genset_phase(self, self.aux_power_w, demand.duration_s)
 
 
 @dataclass(frozen=True)
@@ -1172,8 +1202,9 @@ def train_model(vehicle):
         return Train(**common, davis_a_n=vehicle.davis_a_n, davis_b_n_s_m=vehicle.davis_b_n_s_m,
                      davis_c_n_s2_m2=vehicle.davis_c_n_s2_m2, powertrain=SimpleTraction.of(vehicle))
     if isinstance(vehicle, TractiveEffortVehicle):
+        traction = DieselEffortCurveTraction if isinstance(vehicle, DieselTractiveEffortVehicle) else EffortCurveTraction
         return Train(**common, davis_a_n=vehicle.davis_a_n, davis_b_n_s_m=vehicle.davis_b_n_s_m,
-                     davis_c_n_s2_m2=vehicle.davis_c_n_s2_m2, powertrain=EffortCurveTraction.of(vehicle))
+                     davis_c_n_s2_m2=vehicle.davis_c_n_s2_m2, powertrain=traction.of(vehicle))
 
     if vehicle.is_electric:
         # the planner's braking deceleration (lowered without a friction brake), Davis resistance

@@ -18,7 +18,7 @@ from ..kernels.pack import pack_vehicle
 from ..vehicles.components import GRAVITY_M_S2
 from .twin import UniformTable2
 from ..vehicles.conventional import SimpleVehicle
-from ..vehicles.tractive_effort import TractiveEffortVehicle
+from ..vehicles.tractive_effort import DieselTractiveEffortVehicle, TractiveEffortVehicle
 
 KERNEL_STEP_S = 1.0  # the step kernel's traction limit lags the speed by up to one step
 # vehicles whose cost is energy: Davis resistance, a traction limit, constant efficiency, regeneration
@@ -193,12 +193,22 @@ def transition_cost_reference(problem, i, j, k, diesel):
             eff = veh.efficiency
             if isinstance(veh, TractiveEffortVehicle):  # its (packed) efficiency map at the time-mean speed
                 eff = UniformTable2.from_packed(pack_vehicle(veh))(v_mean, force)
+            if isinstance(veh, DieselTractiveEffortVehicle):  # its fuel map at wheel power / eff + aux
+                return _engine_fuel_kg_s(veh, force * v_mean / eff + veh.aux_power_w) * dt, dt
             return force * p.ds / eff, dt
         options = diesel.gear_options(force, v_mean) or diesel.gear_options(force, v_slow)
         return (min(options)[0] * dt, dt) if options else None
     if a < -veh.brake_decel_m_s2:
         return None
+    if isinstance(veh, DieselTractiveEffortVehicle):  # the engine drives the auxiliaries alone
+        return _engine_fuel_kg_s(veh, veh.aux_power_w) * dt, dt
     return (veh.regen_fraction * force * p.ds if simple else diesel.idle_rate() * dt), dt
+
+
+def _engine_fuel_kg_s(veh, power_w):
+    """The packed fuel table of a diesel tractive-effort vehicle at engine power ``power_w`` [kg/s]."""
+    packed = pack_vehicle(veh)
+    return lookup(power_w, packed.drive.genset_inv_step_1_w, packed.genset_fuel_kg_s)
 
 
 def solve_reference(problem, lam):

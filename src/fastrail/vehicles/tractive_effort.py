@@ -20,7 +20,7 @@ from ..errors import FastrailError
 from . import resistance as res
 from .base import VehicleKind
 from .components import GRAVITY_M_S2
-from .maps import EfficiencyMap
+from .maps import EfficiencyMap, EngineFuelMap
 
 
 @dataclass(frozen=True)
@@ -223,3 +223,70 @@ def _curve(curve, mass_kg):
     if max(f for _, f in out) <= 0.0:
         raise FastrailError("effort_curve has no positive effort: at least one force_n must be > 0 N")
     return tuple(out)
+
+
+@dataclass(frozen=True)
+class DieselTractiveEffortVehicle(TractiveEffortVehicle):
+    """A diesel vehicle given by its tractive-effort curve and its engine's fuel map.
+
+    As :class:`TractiveEffortVehicle` for the motion; its cost is fuel [kg] (litres in the results,
+    through ``fuel_density_kg_l``), booked the way the diesel-electric vehicle books its generator
+    set's: the engine delivers the wheel power / efficiency (the constant or the map at the phase's
+    mean speed and force) plus ``aux_power_w``, and burns the fuel map's rate at that power; coasting,
+    braking and standing it delivers the auxiliaries alone (idling at ``aux_power_w`` = 0). No
+    regeneration (``regen_fraction`` must be 0).
+
+    Parameters
+    ----------
+    engine : EngineFuelMap or dict
+        Fuel rate over engine power (:class:`fastrail.vehicles.maps.EngineFuelMap`, or a dict of its
+        fields).
+    aux_power_w : float
+        Auxiliaries the engine drives all the time [W].
+    fuel_density_kg_l : float
+        Fuel density [kg/l].
+
+    The other parameters are :class:`TractiveEffortVehicle`'s.
+    """
+
+    engine: object = None
+    aux_power_w: float = 0.0
+    fuel_density_kg_l: float = 0.835
+    name: str = "diesel tractive-effort"
+
+    kind = "diesel-tractive-effort"
+    cost_is_energy = False  # fuel [kg]: the optimiser minimises fuel
+
+    def __post_init__(self):
+        super().__post_init__()
+        e = self.engine
+        if isinstance(e, dict):
+            unknown = set(e) - {"power_w", "fuel_kg_s", "fuel_lhv_j_kg"}
+            if unknown:
+                raise FastrailError(f"engine has no field {sorted(unknown)} (it has power_w, fuel_kg_s, "
+                                    "fuel_lhv_j_kg)")
+            try:
+                e = EngineFuelMap(**e)
+            except TypeError:
+                raise FastrailError(f"engine needs power_w and fuel_kg_s, got {sorted(e)}") from None
+        if not isinstance(e, EngineFuelMap):
+            raise FastrailError("engine must be a fastrail.EngineFuelMap (fuel rate over engine power) or a dict of "
+                                f"its fields, got {type(e).__name__}")
+        object.__setattr__(self, "engine", e)
+        if self.regen_fraction != 0.0:
+            raise FastrailError(f"regen_fraction = {self.regen_fraction:g} must be 0 for a diesel vehicle (no "
+                                "electric brake)")
+        object.__setattr__(self, "aux_power_w", val.number("aux_power_w", self.aux_power_w, 0.0, 2e6))
+        object.__setattr__(self, "fuel_density_kg_l",
+                           val.number("fuel_density_kg_l", self.fuel_density_kg_l, 0.5, 1.2))
+
+    def engine_power_w(self, v_m_s, force_n):
+        """Engine power at speed ``v_m_s`` and tractive effort ``force_n`` > 0: wheel power / efficiency
+        plus the auxiliaries [W]."""
+        return force_n * v_m_s / self.efficiency_at(v_m_s, force_n) + self.aux_power_w
+
+    def max_engine_power_w(self):
+        """The largest engine power the effort curve can demand up to ``speed_max_m_s`` [W] (sampled)."""
+        v = np.linspace(0.0, self.speed_max_m_s, 2001)
+        f = self.force_max_n(v)
+        return float(np.max(self.engine_power_w(v, f)))
