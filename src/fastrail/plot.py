@@ -213,6 +213,8 @@ def _default_panels(legs):
     if s.fuel_density_kg_l is None:  # simple vehicle: no gearbox, no engine
         return ("speed", "fuel_rate")
     base = ("speed", "gear", "engine_speed", "fuel_rate")
+    if not np.any(s.trajectory.engine_speed_rad_s):  # an engine fuel map without speeds (recorded as 0)
+        base = ("speed", "fuel_rate")
     return base + ("soc", "mg_power") if s.trajectory.is_hybrid else base
 
 

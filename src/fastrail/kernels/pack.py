@@ -283,11 +283,11 @@ def _pack_tractive_effort(veh):
 def engine_fuel_tables(veh):
     """A diesel tractive-effort vehicle's fuel rate [kg/s] over engine power on a uniform grid from 0 to
     GENSET_SPAN x the largest power its curve can demand (at least the map's last power), the fuel map
-    continued beyond its last point along its last segment; an engine speed table of ones (the map has
-    no speeds: the records show 1 rad/s and the engine power as the torque); 1 / the grid step [1/W]."""
+    continued beyond its last point along its last segment; an engine speed table of zeros (the map has
+    no engine speeds: the records show speed and torque 0, not known); 1 / the grid step [1/W]."""
     p_top = max(veh.engine.power_w[-1], GENSET_SPAN * veh.max_engine_power_w())
     grid = np.linspace(0.0, p_top, GENSET_GRID)
-    return _f64(veh.engine.fuel_rate_kg_s(grid)), _f64(np.ones(GENSET_GRID)), (GENSET_GRID - 1) / p_top
+    return _f64(veh.engine.fuel_rate_kg_s(grid)), _f64(np.zeros(GENSET_GRID)), (GENSET_GRID - 1) / p_top
 
 
 class ConverterModel:

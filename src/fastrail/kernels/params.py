@@ -22,9 +22,9 @@ Also here: the records the kernels return (:class:`RunTotals` and the search res
 search settings record :class:`SearchLimits`, so that kernels, the Python layer and the plain-Python
 twin share one definition of every field.
 
-Costs: a run's ``cost`` is the fuel mass [kg] of the vehicle for the diesel, the hybrid and the
-diesel-electric vehicle, the energy drawn from the supply [J] for the simple and the electric
-vehicle, and the chemical battery energy U_oc I dt [J] for the battery-electric vehicle.
+Costs: a run's ``cost`` is the fuel mass [kg] of the vehicle for the diesel, the hybrid, the
+diesel-electric and the diesel tractive-effort vehicle, the energy drawn from the supply [J] for the
+simple, the tractive-effort and the electric vehicle, and the chemical battery energy U_oc I dt [J] for the battery-electric vehicle.
 """
 
 import math

@@ -565,7 +565,8 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
                     if genset:
                         step_cost += table(p_sup, de_inv, de_fuel) * tau
                         w_eng = table(p_sup, de_inv, de_speed)
-                        t_eng = p_sup / drv.generator_efficiency / w_eng  # generator shaft torque of the whole set
+                        # generator shaft torque of the whole set; a fuel map has no engine speeds (0: not known)
+                        t_eng = 0.0 if effort_on else p_sup / drv.generator_efficiency / w_eng
                         e_sup += p_sup * tau
                     elif bev:
                         u0 = table(soc, bat.ocv_inv_step, ocv_t)
@@ -628,7 +629,7 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
                     if genset:
                         step_cost += table(drv.aux_power_w, de_inv, de_fuel) * tau  # no recovery: the set feeds the auxiliaries
                         w_eng = table(drv.aux_power_w, de_inv, de_speed)
-                        t_eng = drv.aux_power_w / drv.generator_efficiency / w_eng
+                        t_eng = 0.0 if effort_on else drv.aux_power_w / drv.generator_efficiency / w_eng
                         e_sup += drv.aux_power_w * tau
                     elif bev:
                         u0 = table(soc, bat.ocv_inv_step, ocv_t)

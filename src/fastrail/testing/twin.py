@@ -567,7 +567,7 @@ class EffortCurveTraction(SimpleTraction):
 class DieselEffortCurveTraction(EffortCurveTraction):
     """The diesel tractive-effort vehicle (``fastrail.DieselTractiveEffortVehicle``): the effort curve and
     efficiency (map) of :class:`EffortCurveTraction`, the fuel of the diesel-electric vehicle's generator
-    set (:meth:`ElectricTraction.genset_phase`, the set's efficiency 1): the engine delivers wheel power /
+    set (as :meth:`ElectricTraction.genset_phase`, the set's efficiency 1): the engine delivers wheel power /
     efficiency + auxiliaries pulling, the auxiliaries alone otherwise; the packed fuel table over engine
     power (``fastrail.kernels.pack.engine_fuel_tables``)."""
 
@@ -585,12 +585,18 @@ class DieselEffortCurveTraction(EffortCurveTraction):
                    genset_fuel=UniformTable.from_packed(packed.genset_fuel_kg_s, step),
                    genset_speed=UniformTable.from_packed(packed.genset_speed_rad_s, step))
 
+    def engine_phase(self, engine_power_w, duration_s):
+        """The fuel map's rate at the engine power; the map has no engine speeds (recorded as 0)."""
+        point = EnginePoint(speed_rad_s=self.genset_speed(engine_power_w), torque_nm=0.0,
+                            fuel_rate_kg_s=self.genset_fuel(engine_power_w), load=1.0)
+        return PhaseCost(fuel=point.fuel_rate_kg_s * duration_s, engine=point, supply_j=engine_power_w * duration_s)
+
     def phase_cost(self, demand, soc, boost):
         if demand.pulling:
             eff = self.efficiency_map(demand.v_mean_m_s, demand.wheel_force_n)
             p_engine = demand.wheel_force_n * demand.v_mean_m_s / eff + self.aux_power_w
-            return ElectricTraction.genset_phase(self, p_engine, demand.duration_s)
-        return ElectricTraction.genset_phase(self, self.aux_power_w, demand.duration_s)
+            return self.engine_phase(p_engine, demand.duration_s)
+        return self.engine_phase(self.aux_power_w, demand.duration_s)
 
 
 @dataclass(frozen=True)

@@ -44,7 +44,8 @@ class Vehicle(Protocol):
 class VehicleKind:
     """Defaults of the :class:`Vehicle` members (a diesel without a battery)."""
 
-    # a run's cost is energy [J] (simple, electric, battery-electric), else fuel [kg]
+    # a run's cost is energy [J] (simple, electric, battery-electric, tractive-effort), else fuel [kg]
+    # (hydro-mechanic, hybrid, diesel-electric, diesel-tractive-effort): the optimiser minimises it
     cost_is_energy = False
     # electric traction on the simple kernel family (electric, diesel-electric, battery-electric)
     is_electric = False

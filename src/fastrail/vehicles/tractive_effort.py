@@ -6,7 +6,12 @@ it will need (``effort_speeds_m_s``, ``effort_forces_n``, ``davis_*``, ``efficie
 ``regen_fraction``, ``brake_decel_m_s2``, ``speed_max_m_s``, ``accel_max_m_s2``). It runs on the
 simple vehicle's kernel family: the traction limit is the curve, packed as a table on a uniform
 speed grid (``fastrail.kernels.pack.effort_table``: the curve itself when its points lie on one grid
-of at most 4000 intervals, e.g. a curve given every 1 km/h), energy through the constant efficiency.
+of at most 4000 intervals, e.g. a curve given every 1 km/h), energy through the constant efficiency
+or an efficiency map over (speed, effort) (``fastrail.vehicles.maps.EfficiencyMap``).
+
+:class:`DieselTractiveEffortVehicle` is its diesel: the same motion, its cost the fuel of an engine
+fuel map (``fastrail.vehicles.maps.EngineFuelMap``) through the diesel-electric vehicle's
+generator-set tables on the same kernel family.
 """
 
 import dataclasses
