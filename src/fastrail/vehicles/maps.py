@@ -78,12 +78,25 @@ class EfficiencyMap:
 
     @classmethod
     def constant(cls, efficiency):
-        """The map of a constant efficiency [-]."""
+        """The map of a constant efficiency.
+
+        Parameters
+        ----------
+        efficiency : float
+            The efficiency [-].
+        """
         return cls(speeds_m_s=(0.0,), efforts_n=(0.0,), efficiency=((efficiency,),))
 
     def at(self, v_m_s, force_n):
-        """Efficiency at speed ``v_m_s`` [m/s] and tractive effort ``force_n`` [N] (scalars or arrays of
-        one shape): bilinear on the axes, clamped at their ends."""
+        """Efficiency, bilinear on the axes and clamped at their ends [-].
+
+        Parameters
+        ----------
+        v_m_s : float or numpy.ndarray
+            Speed [m/s].
+        force_n : float or numpy.ndarray
+            Tractive effort at the wheel (broadcast against ``v_m_s``) [N].
+        """
         v_ax, f_ax = np.asarray(self.speeds_m_s), np.asarray(self.efforts_n)
         tab = np.asarray(self.efficiency)
         v = np.clip(np.asarray(v_m_s, dtype=np.float64), v_ax[0], v_ax[-1])
@@ -153,8 +166,14 @@ class EngineFuelMap:
         return self.fuel_kg_s[0]
 
     def fuel_rate_kg_s(self, power_w):
-        """Fuel rate at engine power ``power_w`` [W] (scalar or array) [kg/s]: piecewise linear, the
-        idle rate at and below 0, the last segment continued beyond the last power."""
+        """Fuel rate [kg/s]: piecewise linear, the idle rate at and below 0, the last segment continued
+        beyond the last power.
+
+        Parameters
+        ----------
+        power_w : float or numpy.ndarray
+            Engine power [W].
+        """
         p = np.maximum(np.asarray(power_w, dtype=np.float64), 0.0)
         out = np.interp(p, self.power_w, self.fuel_kg_s)
         slope = (self.fuel_kg_s[-1] - self.fuel_kg_s[-2]) / (self.power_w[-1] - self.power_w[-2])

@@ -162,8 +162,16 @@ class TractiveEffortVehicle(VehicleKind):
         return EfficiencyMap.constant(self.efficiency) if self.efficiency_map is None else self.efficiency_map
 
     def efficiency_at(self, v_m_s, force_n):
-        """Efficiency from the energy input to the wheel at speed ``v_m_s`` [m/s] and tractive effort
-        ``force_n`` [N] (the constant, or the map interpolated bilinearly and clamped) [-]."""
+        """Efficiency from the energy input to the wheel (the constant, or the map interpolated
+        bilinearly and clamped) [-].
+
+        Parameters
+        ----------
+        v_m_s : float or numpy.ndarray
+            Speed [m/s].
+        force_n : float or numpy.ndarray
+            Tractive effort at the wheel [N].
+        """
         if self.efficiency_map is None:
             return self.efficiency if np.ndim(v_m_s) == 0 and np.ndim(force_n) == 0 else \
                 np.full(np.broadcast(np.asarray(v_m_s), np.asarray(force_n)).shape, self.efficiency)
@@ -243,6 +251,28 @@ class DieselTractiveEffortVehicle(TractiveEffortVehicle):
 
     Parameters
     ----------
+    mass_kg : float
+        Vehicle mass, the load included [kg].
+    rot_factor : float
+        Rotating-mass factor: the inertia is rot_factor x mass [-].
+    effort_curve : sequence of (float, float)
+        ``(speed_m_s, force_n)`` points of the maximum tractive effort at the wheel [m/s, N].
+    brake_decel_m_s2 : float
+        Full (service) braking deceleration, positive [m/s^2].
+    resistance : Davis, Strahl, Sauthoff, Wende or Composite
+        The running-resistance law (``fastrail.vehicles.resistance``), applied to ``mass_kg``.
+    efficiency : float, optional
+        Constant efficiency from the engine shaft to the wheel [-] (default 1.0 without a map).
+    regen_fraction : float
+        Must be 0 (no electric brake) [-].
+    speed_max_m_s : float
+        Maximum speed v_max [m/s].
+    accel_max_m_s2 : float
+        Comfort limit on the acceleration in traction (``inf``: none) [m/s^2].
+    name : str
+        Name shown in results.
+    efficiency_map : EfficiencyMap or dict, optional
+        Efficiency over (speed, tractive effort) instead of ``efficiency`` (exactly one in effect).
     engine : EngineFuelMap or dict
         Fuel rate over engine power (:class:`fastrail.vehicles.maps.EngineFuelMap`, or a dict of its
         fields).
@@ -250,8 +280,6 @@ class DieselTractiveEffortVehicle(TractiveEffortVehicle):
         Auxiliaries the engine drives all the time [W].
     fuel_density_kg_l : float
         Fuel density [kg/l].
-
-    The other parameters are :class:`TractiveEffortVehicle`'s.
     """
 
     engine: object = None
@@ -286,8 +314,15 @@ class DieselTractiveEffortVehicle(TractiveEffortVehicle):
                            val.number("fuel_density_kg_l", self.fuel_density_kg_l, 0.5, 1.2))
 
     def engine_power_w(self, v_m_s, force_n):
-        """Engine power at speed ``v_m_s`` and tractive effort ``force_n`` > 0: wheel power / efficiency
-        plus the auxiliaries [W]."""
+        """Engine power in traction: wheel power / efficiency plus the auxiliaries [W].
+
+        Parameters
+        ----------
+        v_m_s : float or numpy.ndarray
+            Speed [m/s].
+        force_n : float or numpy.ndarray
+            Tractive effort at the wheel, > 0 [N].
+        """
         return force_n * v_m_s / self.efficiency_at(v_m_s, force_n) + self.aux_power_w
 
     def max_engine_power_w(self):
