@@ -158,7 +158,7 @@ def transition_fuel(veh, f_static, ds, a, dt, vm, f_dyn, out, gear):
                             simple_force_max(drv.force_max_n, drv.power_max_w, v_lo)
                         if f <= cap * (1.0 + 1e-12):
                             eff = drv.efficiency
-                            if has_effort_curve(veh):  # its efficiency map at the time-mean speed
+                            if has_effort_curve(veh) and drv.effmap_on == 1:  # its map at the time-mean speed
                                 eff = table2(vm[t], f, drv.effmap_inv_step_s_m, drv.effmap_inv_step_1_n,
                                              drv.effmap_n_efforts, veh.efficiency_map)
                             cost = f * ds / eff

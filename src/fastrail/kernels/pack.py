@@ -263,12 +263,13 @@ def _pack_tractive_effort(veh):
     body = _body(veh, brake_decel_m_s2=veh.brake_decel_m_s2, n_units=1.0, adhesion_force_max_n=float(f.max()),
                  accel_max_m_s2=1e9 if math.isinf(veh.accel_max_m_s2) else veh.accel_max_m_s2,
                  res_const_n=veh.davis_a_n, res_linear_n_s_m=veh.davis_b_n_s_m, res_quad_n_s2_m2=veh.davis_c_n_s2_m2)
-    # the efficiency the kernel reads is the map's (a constant's: its one-node map, the same number)
+    # the map is read where one is given (effmap_on); a constant efficiency packs its one-node map unread
     etab, inv_ev, inv_ef, n_ef = efficiency_map_table(veh.efficiency_table)
     drive = make(Drive, force_max_n=float(f.max()), power_max_w=math.inf,
                  efficiency=etab[0] if veh.efficiency is None else veh.efficiency,
                  regen_share=veh.regen_fraction, effort_inv_step_s_m=inv_dv, effmap_inv_step_s_m=inv_ev,
-                 effmap_inv_step_1_n=inv_ef, effmap_n_efforts=n_ef)
+                 effmap_inv_step_1_n=inv_ef, effmap_n_efforts=n_ef,
+                 effmap_on=0 if veh.efficiency_map is None else 1)
     fields = dict(body=body, effort_force_n=tab, efficiency_map=etab)
     if getattr(veh, "engine", None) is not None:
         # a diesel with an engine fuel map: the diesel-electric vehicle's generator-set mechanism, with

@@ -88,6 +88,8 @@ DRIVE = (
     P("effmap_inv_step_1_n", "1/N", "1 / tractive-effort step of the efficiency-map table", (SIMPLE,)),
     P("effmap_n_efforts", "-", "tractive-effort nodes of the efficiency-map table (its row length)", (SIMPLE,),
       2, int),
+    P("effmap_on", "-", "1: a SimpleEffortParams record reads its efficiency map, 0: drive.efficiency (a run-time "
+      "flag: the lookup costs a constant efficiency's step nothing)", (SIMPLE,), 0, int),
 )
 
 ENGINE = (

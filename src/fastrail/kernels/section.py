@@ -556,9 +556,9 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
                 else:
                     # electric traction: wheel work / efficiency from the supply, plus the auxiliaries
                     eff = drv.efficiency
-                    if effort_on:
+                    if effort_on and drv.effmap_on == 1:
                         # the tractive-effort vehicle's efficiency map at the phase's mean speed and force
-                        # (a constant efficiency is a constant map: the same number, bit for bit)
+                        # (a constant map gives the constant, bit for bit)
                         eff = table2(v + 0.5 * a * tau, f_net, drv.effmap_inv_step_s_m, drv.effmap_inv_step_1_n,
                                      drv.effmap_n_efforts, effmap)
                     p_sup = f_net * (v + 0.5 * a * tau) / eff + drv.aux_power_w  # = (f_net ds / eff) / tau + aux

@@ -559,8 +559,14 @@ class EffortCurveTraction(SimpleTraction):
         (a constant efficiency is its one-value map)."""
         work = demand.wheel_force_n * demand.distance_m
         if demand.pulling:
-            return PhaseCost(fuel=work / self.efficiency_map(demand.v_mean_m_s, demand.wheel_force_n))
+            return PhaseCost(fuel=work / self.efficiency_at(demand))
         return super().phase_cost(demand, soc, boost)
+
+    def efficiency_at(self, demand):
+        """The map at the phase's mean speed and wheel force, or the constant where none is given."""
+        if self.efficiency is not None:
+            return self.efficiency
+        return self.efficiency_map(demand.v_mean_m_s, demand.wheel_force_n)
 
 
 @dataclass(frozen=True)
@@ -593,7 +599,7 @@ class DieselEffortCurveTraction(EffortCurveTraction):
 
     def phase_cost(self, demand, soc, boost):
         if demand.pulling:
-            eff = self.efficiency_map(demand.v_mean_m_s, demand.wheel_force_n)
+            eff = self.efficiency_at(demand)
             p_engine = demand.wheel_force_n * demand.v_mean_m_s / eff + self.aux_power_w
             return self.engine_phase(p_engine, demand.duration_s)
         return self.engine_phase(self.aux_power_w, demand.duration_s)

@@ -191,7 +191,7 @@ def transition_cost_reference(problem, i, j, k, diesel):
             if force > cap * (1.0 + 1e-12):
                 return None
             eff = veh.efficiency
-            if isinstance(veh, TractiveEffortVehicle):  # its (packed) efficiency map at the time-mean speed
+            if isinstance(veh, TractiveEffortVehicle) and veh.efficiency_map is not None:  # its packed map
                 eff = UniformTable2.from_packed(pack_vehicle(veh))(v_mean, force)
             if isinstance(veh, DieselTractiveEffortVehicle):  # its fuel map at wheel power / eff + aux
                 return _engine_fuel_kg_s(veh, force * v_mean / eff + veh.aux_power_w) * dt, dt
