@@ -225,6 +225,37 @@ def effort_table(speeds_m_s, forces_n):
     return _f64(tab), n / v_end
 
 
+EFFMAP_GRID_MAX = 200  # most intervals per axis of the efficiency-map table
+
+
+def uniform_axis(points, n_max):
+    """The nodes 0, h, 2 h, ..., x_end of the coarsest uniform grid of at most ``n_max`` intervals with
+    every point of the strictly increasing ``points`` on a node (else ``n_max`` intervals), and 1 / h."""
+    x = np.asarray(points, dtype=np.float64)
+    x_end = float(x[-1])
+    if x_end <= 0.0:
+        return np.array([0.0, 1.0]), 1.0
+    r = x / x_end
+    n = n_max
+    for m in range(1, n_max + 1):
+        u = r * m
+        if np.all(np.abs(u - np.round(u)) <= 1e-9 * m):
+            n = m
+            break
+    return np.arange(n + 1) * (x_end / n), n / x_end
+
+
+def efficiency_map_table(emap):
+    """An :class:`~fastrail.vehicles.maps.EfficiencyMap` on uniform grids from 0 (``uniform_axis``):
+    (row-major table, 1 / speed step [s/m], 1 / effort step [1/N], efforts per row). Its nodes hold the
+    map's bilinear values, so the table is the map exactly where its axes lie on the grids (else it is
+    sampled at EFFMAP_GRID_MAX intervals per axis); a constant map is that constant at every node."""
+    v, inv_dv = uniform_axis(emap.speeds_m_s, EFFMAP_GRID_MAX)
+    f, inv_df = uniform_axis(emap.efforts_n, EFFMAP_GRID_MAX)
+    tab = emap.at(v[:, None], f[None, :])
+    return _f64(np.ravel(tab)), inv_dv, inv_df, f.size
+
+
 def _pack_tractive_effort(veh):
     """The simple family with the effort curve as the traction limit: the force cap is the curve's
     maximum (the adhesion limit it encodes) and there is no separate power cap."""
@@ -233,9 +264,32 @@ def _pack_tractive_effort(veh):
     body = _body(veh, brake_decel_m_s2=veh.brake_decel_m_s2, n_units=1.0, adhesion_force_max_n=float(f.max()),
                  accel_max_m_s2=1e9 if math.isinf(veh.accel_max_m_s2) else veh.accel_max_m_s2,
                  res_const_n=veh.davis_a_n, res_linear_n_s_m=veh.davis_b_n_s_m, res_quad_n_s2_m2=veh.davis_c_n_s2_m2)
-    drive = make(Drive, force_max_n=float(f.max()), power_max_w=math.inf, efficiency=veh.efficiency,
-                 regen_share=veh.regen_fraction, effort_inv_step_s_m=inv_dv)
-    return make_vehicle(SIMPLE, effort_curve=True, body=body, drive=drive, effort_force_n=tab)
+    # the map is read where one is given (effmap_on); a constant efficiency packs its one-node map unread
+    etab, inv_ev, inv_ef, n_ef = efficiency_map_table(veh.efficiency_table)
+    drive = make(Drive, force_max_n=float(f.max()), power_max_w=math.inf,
+                 efficiency=etab[0] if veh.efficiency is None else veh.efficiency,
+                 regen_share=veh.regen_fraction, effort_inv_step_s_m=inv_dv, effmap_inv_step_s_m=inv_ev,
+                 effmap_inv_step_1_n=inv_ef, effmap_n_efforts=n_ef,
+                 effmap_on=0 if veh.efficiency_map is None else 1)
+    fields = dict(body=body, effort_force_n=tab, efficiency_map=etab)
+    if getattr(veh, "engine", None) is not None:
+        # a diesel with an engine fuel map: the diesel-electric vehicle's generator-set mechanism, with
+        # the engine power (wheel power / efficiency + auxiliaries) in place of the electrical power
+        fuel, speed, inv_dp = engine_fuel_tables(veh)
+        drive = drive._replace(supply=SRC_GENSET, generator_efficiency=1.0, aux_power_w=veh.aux_power_w,
+                               genset_inv_step_1_w=inv_dp)
+        fields.update(genset_fuel_kg_s=fuel, genset_speed_rad_s=speed)
+    return make_vehicle(SIMPLE, effort_curve=True, drive=drive, **fields)
+
+
+def engine_fuel_tables(veh):
+    """A diesel tractive-effort vehicle's fuel rate [kg/s] over engine power on a uniform grid from 0 to
+    GENSET_SPAN x the largest power its curve can demand (at least the map's last power), the fuel map
+    continued beyond its last point along its last segment; an engine speed table of zeros (the map has
+    no engine speeds: the records show speed and torque 0, not known); 1 / the grid step [1/W]."""
+    p_top = max(veh.engine.power_w[-1], GENSET_SPAN * veh.max_engine_power_w())
+    grid = np.linspace(0.0, p_top, GENSET_GRID)
+    return _f64(veh.engine.fuel_rate_kg_s(grid)), _f64(np.zeros(GENSET_GRID)), (GENSET_GRID - 1) / p_top
 
 
 class ConverterModel:

@@ -92,7 +92,7 @@ from ..kernels.pack import max_steps_for, pack_vehicle
 from ..results import BATTERY_FIELDS, ELECTRIC_FIELDS, HYBRID_FIELDS, TRAJECTORY_FIELDS
 from ..vehicles.components import GRAVITY_M_S2, RPM
 from ..vehicles.conventional import HydroMechanicVehicle, SimpleVehicle
-from ..vehicles.tractive_effort import TractiveEffortVehicle
+from ..vehicles.tractive_effort import DieselTractiveEffortVehicle, TractiveEffortVehicle
 from .twin_braking import ON_CURVE_REL_TOL as CURVE_ON_REL_TOL
 from .twin_braking import BrakingCurves, CoastingCurves
 
@@ -540,17 +540,99 @@ class EffortCurveTraction(SimpleTraction):
     """
 
     effort: UniformTable = None
+    efficiency_map: "UniformTable2" = None
 
     @classmethod
     def of(cls, vehicle):
         packed = pack_vehicle(vehicle)
         return cls(force_max_n=float(max(f for _, f in vehicle.effort_curve)), power_max_w=math.inf,
                    efficiency=vehicle.efficiency, regen_fraction=vehicle.regen_fraction,
-                   effort=UniformTable.from_packed(packed.effort_force_n, packed.drive.effort_inv_step_s_m))
+                   effort=UniformTable.from_packed(packed.effort_force_n, packed.drive.effort_inv_step_s_m),
+                   efficiency_map=UniformTable2.from_packed(packed))
 
     def max_traction_force_n(self, gear, v_m_s):
         """The effort curve at ``v_m_s`` (within the force cap, its own maximum) [N]."""
         return min(super().max_traction_force_n(gear, v_m_s), self.effort(v_m_s))
+
+    def phase_cost(self, demand, soc, boost):
+        """As the simple vehicle's, the efficiency the map's at the phase's mean speed and wheel force
+        (a constant efficiency is its one-value map)."""
+        work = demand.wheel_force_n * demand.distance_m
+        if demand.pulling:
+            return PhaseCost(fuel=work / self.efficiency_at(demand))
+        return super().phase_cost(demand, soc, boost)
+
+    def efficiency_at(self, demand):
+        """The map at the phase's mean speed and wheel force, or the constant where none is given."""
+        if self.efficiency is not None:
+            return self.efficiency
+        return self.efficiency_map(demand.v_mean_m_s, demand.wheel_force_n)
+
+
+@dataclass(frozen=True)
+class DieselEffortCurveTraction(EffortCurveTraction):
+    """The diesel tractive-effort vehicle (``fastrail.DieselTractiveEffortVehicle``): the effort curve and
+    efficiency (map) of :class:`EffortCurveTraction`, the fuel of the diesel-electric vehicle's generator
+    set (as :meth:`ElectricTraction.genset_phase`, the set's efficiency 1): the engine delivers wheel power /
+    efficiency + auxiliaries pulling, the auxiliaries alone otherwise; the packed fuel table over engine
+    power (``fastrail.kernels.pack.engine_fuel_tables``)."""
+
+    aux_power_w: float = 0.0
+    genset_fuel: UniformTable = None
+    genset_speed: UniformTable = None
+    generator_efficiency: float = 1.0
+
+    @classmethod
+    def of(cls, vehicle):
+        packed = pack_vehicle(vehicle)
+        base = EffortCurveTraction.of(vehicle)
+        step = packed.drive.genset_inv_step_1_w
+        return cls(**base.__dict__, aux_power_w=vehicle.aux_power_w,
+                   genset_fuel=UniformTable.from_packed(packed.genset_fuel_kg_s, step),
+                   genset_speed=UniformTable.from_packed(packed.genset_speed_rad_s, step))
+
+    def engine_phase(self, engine_power_w, duration_s):
+        """The fuel map's rate at the engine power; the map has no engine speeds (recorded as 0)."""
+        point = EnginePoint(speed_rad_s=self.genset_speed(engine_power_w), torque_nm=0.0,
+                            fuel_rate_kg_s=self.genset_fuel(engine_power_w), load=1.0)
+        return PhaseCost(fuel=point.fuel_rate_kg_s * duration_s, engine=point, supply_j=engine_power_w * duration_s)
+
+    def phase_cost(self, demand, soc, boost):
+        if demand.pulling:
+            eff = self.efficiency_at(demand)
+            p_engine = demand.wheel_force_n * demand.v_mean_m_s / eff + self.aux_power_w
+            return self.engine_phase(p_engine, demand.duration_s)
+        return self.engine_phase(self.aux_power_w, demand.duration_s)
+
+
+@dataclass(frozen=True)
+class UniformTable2:
+    """A map over (x, y) sampled on the uniform grids 0, dx, ... and 0, dy, ..., bilinear in between and
+    held at the edges: the packed efficiency map of a tractive-effort vehicle
+    (``fastrail.kernels.pack.efficiency_map_table``), written with the kernel's operations."""
+
+    inv_dx: float
+    inv_dy: float
+    rows: tuple  # rows[i][j] at x = i dx, y = j dy
+
+    @classmethod
+    def from_packed(cls, packed):
+        d = packed.drive
+        n = int(d.effmap_n_efforts)
+        flat = [float(x) for x in packed.efficiency_map]
+        return cls(float(d.effmap_inv_step_s_m), float(d.effmap_inv_step_1_n),
+                   tuple(tuple(flat[k:k + n]) for k in range(0, len(flat), n)))
+
+    def __call__(self, x, y):
+        nx, ny = len(self.rows) - 1, len(self.rows[0]) - 1
+        u = min(max(x * self.inv_dx, 0.0), float(nx))
+        i = min(int(u), nx - 1)
+        w = min(max(y * self.inv_dy, 0.0), float(ny))
+        j = min(int(w), ny - 1)
+        r0, r1 = self.rows[i], self.rows[i + 1]
+        lo = r0[j] + (w - j) * (r0[j + 1] - r0[j])
+        hi = r1[j] + (w - j) * (r1[j + 1] - r1[j])
+        return lo + (u - i) * (hi - lo)
 
 
 @dataclass(frozen=True)
@@ -1132,8 +1214,9 @@ def train_model(vehicle):
         return Train(**common, davis_a_n=vehicle.davis_a_n, davis_b_n_s_m=vehicle.davis_b_n_s_m,
                      davis_c_n_s2_m2=vehicle.davis_c_n_s2_m2, powertrain=SimpleTraction.of(vehicle))
     if isinstance(vehicle, TractiveEffortVehicle):
+        traction = DieselEffortCurveTraction if isinstance(vehicle, DieselTractiveEffortVehicle) else EffortCurveTraction
         return Train(**common, davis_a_n=vehicle.davis_a_n, davis_b_n_s_m=vehicle.davis_b_n_s_m,
-                     davis_c_n_s2_m2=vehicle.davis_c_n_s2_m2, powertrain=EffortCurveTraction.of(vehicle))
+                     davis_c_n_s2_m2=vehicle.davis_c_n_s2_m2, powertrain=traction.of(vehicle))
 
     if vehicle.is_electric:
         # the planner's braking deceleration (lowered without a friction brake), Davis resistance
