@@ -31,6 +31,7 @@ from fastrail.kernels.codes import (
     STALL,
     STEP_CAP,
 )
+from fastrail.kernels.braking import time_to_distance
 from fastrail.kernels import layout as L
 from fastrail.kernels import section as kernel_section
 from fastrail.kernels.params import RunTotals
@@ -198,7 +199,7 @@ def test_kinematics_helpers_are_the_kernels():
         b, tau = rng.uniform(0.1, 1.2), rng.uniform(0.0, 1.0)
         x, v_t = s + rng.exponential(30.0), rng.choice([0.0, rng.uniform(0.0, 30.0)])
         d = rng.exponential(20.0)
-        assert ref.time_to_distance_s(v, a, d) == kernel_section._time_to_distance(v, a, d)
+        assert ref.time_to_distance_s(v, a, d) == time_to_distance(v, a, d)
         assert (ref.braking_curve_crossing_s(s, v, a, b, x, v_t, tau)
                 == kernel_section._curve_crossing(s, v, a, b, x, v_t, tau))
 
