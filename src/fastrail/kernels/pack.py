@@ -210,19 +210,13 @@ def effort_table(speeds_m_s, forces_n):
     v_end = float(v[-1])
     if v_end <= 0.0:
         return _f64(np.full(2, f[-1])), 1.0
-    r = v / v_end
-    n = EFFORT_GRID_MAX
-    for m in range(1, EFFORT_GRID_MAX + 1):
-        u = r * m
-        if np.all(np.abs(u - np.round(u)) <= 1e-9 * m):
-            n = m
-            break
-    grid = np.arange(n + 1) * (v_end / n)
+    grid, inv_step = uniform_axis(v, EFFORT_GRID_MAX)
+    n = grid.size - 1
     tab = np.interp(grid, v, f)
     if n < EFFORT_GRID_MAX:
         # the points themselves, not their interpolation at a node rounded a hair off them
-        tab[np.round(r * n).astype(np.int64)] = f
-    return _f64(tab), n / v_end
+        tab[np.round(v / v_end * n).astype(np.int64)] = f
+    return _f64(tab), inv_step
 
 
 EFFMAP_GRID_MAX = 200  # most intervals per axis of the efficiency-map table

@@ -8,6 +8,7 @@
   Engine Fundamentals*, 1988, sec. 2.7).
 """
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -179,3 +180,23 @@ class EngineFuelMap:
         slope = (self.fuel_kg_s[-1] - self.fuel_kg_s[-2]) / (self.power_w[-1] - self.power_w[-2])
         out = np.where(p > self.power_w[-1], self.fuel_kg_s[-1] + slope * (p - self.power_w[-1]), out)
         return float(out) if np.ndim(out) == 0 else out
+
+
+def as_record(field_name, value, cls, what):
+    """``value`` as a ``cls`` record: one already, or a dict of its fields; else a FastrailError naming
+    ``field_name`` (``what`` says what the record holds)."""
+    if isinstance(value, dict):
+        fields = [f.name for f in dataclasses.fields(cls)]
+        unknown = set(value) - set(fields)
+        if unknown:
+            raise FastrailError(f"{field_name} has no field {sorted(unknown)} (it has {', '.join(fields)})")
+        try:
+            value = cls(**value)
+        except TypeError:
+            required = [f.name for f in dataclasses.fields(cls)
+                        if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING]
+            raise FastrailError(f"{field_name} needs {', '.join(required)}, got {sorted(value)}") from None
+    if not isinstance(value, cls):
+        raise FastrailError(f"{field_name} must be a fastrail.{cls.__name__} ({what}) or a dict of its fields, got "
+                            f"{type(value).__name__}")
+    return value

@@ -25,7 +25,7 @@ from ..errors import FastrailError
 from . import resistance as res
 from .base import VehicleKind
 from .components import GRAVITY_M_S2
-from .maps import EfficiencyMap, EngineFuelMap
+from .maps import EfficiencyMap, EngineFuelMap, as_record
 
 
 @dataclass(frozen=True)
@@ -106,20 +106,7 @@ class TractiveEffortVehicle(VehicleKind):
             if self.efficiency is not None:
                 raise FastrailError(f"efficiency = {self.efficiency!r} and efficiency_map are exclusive: give one "
                                     "(efficiency=None with a map)")
-            m = self.efficiency_map
-            if isinstance(m, dict):
-                unknown = set(m) - {"speeds_m_s", "efforts_n", "efficiency"}
-                if unknown:
-                    raise FastrailError(f"efficiency_map has no field {sorted(unknown)} (it has speeds_m_s, "
-                                        "efforts_n, efficiency)")
-                try:
-                    m = EfficiencyMap(**m)
-                except TypeError:
-                    raise FastrailError("efficiency_map needs speeds_m_s, efforts_n and efficiency, got "
-                                        f"{sorted(m)}") from None
-            if not isinstance(m, EfficiencyMap):
-                raise FastrailError("efficiency_map must be a fastrail.EfficiencyMap or a dict of speeds_m_s, "
-                                    f"efforts_n and efficiency, got {type(m).__name__}")
+            m = as_record("efficiency_map", self.efficiency_map, EfficiencyMap, "efficiency over speed and effort")
             object.__setattr__(self, "efficiency_map", m)
         object.__setattr__(self, "regen_fraction", val.number("regen_fraction", self.regen_fraction, 0.0, 1.0))
         object.__setattr__(self, "speed_max_m_s", val.number("speed_max_m_s", self.speed_max_m_s, 1.0, 150.0))
@@ -292,19 +279,7 @@ class DieselTractiveEffortVehicle(TractiveEffortVehicle):
 
     def __post_init__(self):
         super().__post_init__()
-        e = self.engine
-        if isinstance(e, dict):
-            unknown = set(e) - {"power_w", "fuel_kg_s", "fuel_lhv_j_kg"}
-            if unknown:
-                raise FastrailError(f"engine has no field {sorted(unknown)} (it has power_w, fuel_kg_s, "
-                                    "fuel_lhv_j_kg)")
-            try:
-                e = EngineFuelMap(**e)
-            except TypeError:
-                raise FastrailError(f"engine needs power_w and fuel_kg_s, got {sorted(e)}") from None
-        if not isinstance(e, EngineFuelMap):
-            raise FastrailError("engine must be a fastrail.EngineFuelMap (fuel rate over engine power) or a dict of "
-                                f"its fields, got {type(e).__name__}")
+        e = as_record("engine", self.engine, EngineFuelMap, "fuel rate over engine power")
         object.__setattr__(self, "engine", e)
         if self.regen_fraction != 0.0:
             raise FastrailError(f"regen_fraction = {self.regen_fraction:g} must be 0 for a diesel vehicle (no "
