@@ -39,8 +39,9 @@ from .braking import (
     curve_w,
     ensure_curves,
     section_parts,
-    uses_curves,
+    time_to_distance,
 )
+from .coasting import coast_parts, ensure_coast
 from .layout import (
     NREC,
     REC_A,
@@ -84,8 +85,10 @@ from .powertrain import (
     shift,
     simple_force_max,
     table,
+    table2,
     traction_force_max,
 )
+from .section_records import uses_coast, uses_curves
 
 EPS_X = 1e-6  # [m] positions closer than this are the same point
 EPS_V = 1e-9  # [m/s]
@@ -99,18 +102,7 @@ EV_VB = 3  # braking target speed reached -> cruise / coast, or the stop
 EV_ZERO = 4  # speed fell to zero while not braking for the stop
 EV_PIECE = 5  # a gradient or speed-limit piece starts: forces and the cruise speed change here
 EV_ARRIVE = 6  # the station reached outside braking (an arrival speed above zero)
-
-
-@jit_inline
-def _time_to_distance(v, a, d):
-    """Smallest tau >= 0 with v*tau + a*tau^2/2 = d (d > 0), or inf if never reached."""
-    disc = v * v + 2.0 * a * d
-    if disc < 0.0:
-        return np.inf
-    den = v + math.sqrt(disc)
-    if den <= 0.0:
-        return np.inf
-    return 2.0 * d / den
+EV_COAST_IN = 7  # eco family: a limit drop's coasting curve reached -> coast along it into the drop
 
 
 @jit_inline
@@ -174,7 +166,7 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
     tq_t, av_t, ct_t = veh.full_load_torque_nm, veh.available_torque_nm, veh.converter_turbine_torque_nm
     c_tr, c_trl, ocv_t = veh.converter_torque_ratio, veh.converter_tr_capacity, veh.ocv_v
     de_fuel, de_speed = veh.genset_fuel_kg_s, veh.genset_speed_rad_s
-    effort = veh.effort_force_n
+    effort, effmap = veh.effort_force_n, veh.efficiency_map
     effort_on = has_effort_curve(veh)  # a compile-time constant, like the family
     lim_x, lim_v, grd_x, grd_g, tgt_x, tgt_v, v_init = section_parts(sec)
     # braking curves from the real brake (kernels.braking): a compile-time constant of the section type
@@ -190,6 +182,14 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
     if curve and ensure_curves(sec, q, meff, body.mass_kg * body.gravity_m_s2, body.res_const_n,
                                body.res_linear_n_s_m, body.res_quad_n_s2_m2) != 0:
         return RunTotals(BRAKE_WEAK, 0.0, 0.0, 0.0, 0.0, 0, 0.0, soc0, 0.0)
+    # eco family (kernels.coasting): coast along a limit drop's coasting curve into the drop; a
+    # compile-time constant of the section type, like ``curve``
+    eco = uses_coast(sec)
+    ow, on_ = coast_parts(sec)
+    if eco:
+        ensure_coast(sec, meff, body.mass_kg * body.gravity_m_s2, body.res_const_n, body.res_linear_n_s_m,
+                     body.res_quad_n_s2_m2)
+    coasting_in = False  # coasting along a coasting curve (regime COAST) until its drop
     v_d = p_va * body.speed_max_m_s
     inv_1mpm = 1.0 / (1.0 - eng.aux_cooling_share)
     w_idle = eng.idle_speed_rad_s
@@ -252,7 +252,9 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
         vcap = min(v_d, lim_v[i_lim])
         # 1. one transition at most (Fig. 3); braking transitions happen inside the step
         if regime == ACCEL:
-            if departed and s > s_cr:
+            # the departure acceleration runs to v_d even past s_cr, then coasts at once: a cruise of
+            # one step there would make time jump where s_cr crosses the point v_d is reached
+            if s > s_cr and (departed or v >= vcap - EPS_V):
                 regime = COAST
             elif v >= vcap - EPS_V:
                 regime = CRUISE
@@ -295,10 +297,34 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
             vcap = min(v_d, lim_v[i_lim])
             if regime != ACCEL:
                 departed = True
+            c_j = -1
+            c_d = 0.0
+            if eco and coasting_in:
+                # the lowest coasting curve ahead (solutions of one ODE never cross), along its chord;
+                # off every one (its drop reached) the run cruises on -- decided before the traction
+                # limit is looked up, which a cruise needs
+                w_act = np.inf
+                for j in range(i_tgt, n_tgt - 1):
+                    if tgt_v[j] < v - EPS_V and tgt_x[j] - s > EPS_X:
+                        wj = curve_w(s, tgt_x[j], ow, int(coff[j]), int(on_[j]), c_inv_h)
+                        if wj < w_act:
+                            w_act = wj
+                            c_j = j
+                on_curve = False
+                if c_j >= 0:
+                    vt2 = tgt_v[c_j] * tgt_v[c_j]
+                    on_curve = v * v - vt2 >= (w_act - vt2) * (1.0 - ON_CURVE_REL_TOL)
+                if on_curve:
+                    c_d = curve_chord(s, v, tau_rem, tgt_x[c_j], tgt_v[c_j], ow, int(coff[c_j]), int(on_[c_j]), c_h,
+                                      c_inv_h)
+                else:
+                    coasting_in = False
+                    c_j = -1
+                    regime = CRUISE if s <= s_cr else COAST
             # a coast that would fall below the crawl speed holds it with traction instead (continuous
             # in s_cr, and the train never stalls short of the station)
             crawl = False
-            if regime == COAST:
+            if regime == COAST and not coasting_in:
                 crawl = v - (f_res + f_grad) * inv_meff * tau_rem < V_COAST_MIN
             if f_max < 0.0 and (regime != COAST or crawl):
                 if hydro:
@@ -326,8 +352,8 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
                 if v <= 0.0 and regime == ACCEL and a_trac <= 0.0:
                     stalled = True
                     break
-            j_act = -1
-            d_act = 0.0
+            j_act = c_j
+            d_act = c_d
             free_roll = False
             if regime == BRAKE and s >= length:
                 arrived = True  # rounding put the last crawl a hair past the station
@@ -375,6 +401,9 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
             elif regime == CRUISE:
                 # track the cap within the comfort limits, never beyond the traction limit
                 a = min(a_trac, max(-amax, min(amax, a_cap)))
+            elif eco and coasting_in:
+                a = -d_act  # along the coasting curve: no traction, no brake
+                free_roll = True
             elif regime == COAST:
                 a = -(f_res + f_grad) * inv_meff
                 free_roll = True
@@ -394,7 +423,7 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
             ev = EV_NONE
             if (regime == CRUISE or (regime == ACCEL and departed)) and s <= s_cr and s_cr < length:
                 if v * tau + 0.5 * a * tau * tau > s_cr - s:
-                    tc = _time_to_distance(v, a, s_cr - s)
+                    tc = time_to_distance(v, a, s_cr - s)
                     if tc < tau:
                         tau = tc
                         ev = EV_SCR
@@ -404,8 +433,14 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
                     tau = tb
                     ev = EV_VB if (a == -d_act or tgt_v[j_act] > 0.0) else EV_ZERO
             else:
+                if eco and coasting_in and a < 0.0:
+                    tb = (v - tgt_v[j_act]) / -a
+                    if tb <= tau:
+                        tau = tb
+                        ev = EV_VB
                 for j in range(i_tgt, n_tgt):
-                    if tgt_x[j] > s + EPS_X:
+                    # coasting into a drop, its own braking curve meets the coasting curve only there
+                    if tgt_x[j] > s + EPS_X and not (eco and coasting_in and j == j_act):
                         if curve:
                             tx = curve_crossing(s, v, a, tau, tgt_x[j], tgt_v[j], cw, int(coff[j]), int(cn[j]), c_h,
                                                 c_inv_h)
@@ -414,6 +449,16 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
                         if tx < tau:
                             tau = tx
                             ev = EV_CURVE
+                if eco and (regime == ACCEL or regime == CRUISE):
+                    # powered running meets a limit drop's coasting curve (after its braking curves:
+                    # a tie brakes)
+                    for j in range(i_tgt, n_tgt - 1):
+                        if tgt_x[j] > s + EPS_X:
+                            tx = curve_crossing(s, v, a, tau, tgt_x[j], tgt_v[j], ow, int(coff[j]), int(on_[j]), c_h,
+                                                c_inv_h)
+                            if tx < tau:
+                                tau = tx
+                                ev = EV_COAST_IN
                 if a < 0.0 and v + a * tau < 0.0:
                     tau = -v / a
                     ev = EV_ZERO
@@ -425,13 +470,13 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
             if i_lim + 1 < n_lim and lim_x[i_lim + 1] < x_next:
                 x_next = lim_x[i_lim + 1]
             if x_next < length and v * tau + 0.5 * a * tau * tau > x_next - s:
-                tp = _time_to_distance(v, a, x_next - s)
+                tp = time_to_distance(v, a, x_next - s)
                 if tp < tau:
                     tau = tp
                     ev = EV_PIECE
             # arriving above zero speed: the station may be reached without braking to it
             if v_end > 0.0 and regime != BRAKE and v * tau + 0.5 * a * tau * tau >= length - s:
-                ta = _time_to_distance(v, a, length - s) if length - s > 0.0 else 0.0
+                ta = time_to_distance(v, a, length - s) if length - s > 0.0 else 0.0
                 if ta <= tau:
                     tau = ta
                     ev = EV_ARRIVE
@@ -511,20 +556,27 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
                     t_eng = p_e / w_eng
                 else:
                     # electric traction: wheel work / efficiency from the supply, plus the auxiliaries
-                    p_sup = f_net * (v + 0.5 * a * tau) / drv.efficiency + drv.aux_power_w  # = (f_net ds / eff) / tau + aux
+                    eff = drv.efficiency
+                    if effort_on and drv.effmap_on == 1:
+                        # the tractive-effort vehicle's efficiency map at the phase's mean speed and force
+                        # (a constant map gives the constant, bit for bit)
+                        eff = table2(v + 0.5 * a * tau, f_net, drv.effmap_inv_step_s_m, drv.effmap_inv_step_1_n,
+                                     drv.effmap_n_efforts, effmap)
+                    p_sup = f_net * (v + 0.5 * a * tau) / eff + drv.aux_power_w  # = (f_net ds / eff) / tau + aux
                     if genset:
                         step_cost += table(p_sup, de_inv, de_fuel) * tau
                         w_eng = table(p_sup, de_inv, de_speed)
-                        t_eng = p_sup / drv.generator_efficiency / w_eng  # generator shaft torque of the whole set
+                        # generator shaft torque of the whole set; a fuel map has no engine speeds (0: not known)
+                        t_eng = 0.0 if effort_on else p_sup / drv.generator_efficiency / w_eng
                         e_sup += p_sup * tau
                     elif bev:
                         u0 = table(soc, bat.ocv_inv_step, ocv_t)
                         p_batt = p_sup
                         i_b = battery_current(p_batt, u0, bat.resistance_ohm)
                     else:
-                        step_cost += f_net * ds / drv.efficiency
+                        step_cost += f_net * ds / eff
                         step_cost += drv.aux_power_w * tau
-                        e_sup += f_net * ds / drv.efficiency + drv.aux_power_w * tau
+                        e_sup += f_net * ds / eff + drv.aux_power_w * tau
             else:
                 if f_net < 0.0:
                     step_wb -= f_net * ds
@@ -594,7 +646,7 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
                     if genset:
                         step_cost += table(drv.aux_power_w, de_inv, de_fuel) * tau  # no recovery: the set feeds the auxiliaries
                         w_eng = table(drv.aux_power_w, de_inv, de_speed)
-                        t_eng = drv.aux_power_w / drv.generator_efficiency / w_eng
+                        t_eng = 0.0 if effort_on else drv.aux_power_w / drv.generator_efficiency / w_eng
                         e_sup += drv.aux_power_w * tau
                     elif bev:
                         u0 = table(soc, bat.ocv_inv_step, ocv_t)
@@ -645,7 +697,12 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
                 regime = COAST
             elif ev == EV_CURVE:
                 regime = BRAKE
+                coasting_in = False
+            elif ev == EV_COAST_IN:
+                regime = COAST
+                coasting_in = True
             elif ev == EV_VB:
+                coasting_in = False
                 v = tgt_v[j_act]
                 # the station: on its braking curve (a = -d there), or at rest; an arrival speed
                 # reached short of it off the curve (a steep climb) runs on

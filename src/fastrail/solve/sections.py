@@ -26,6 +26,7 @@ from ..kernels.search import optimise_braking, optimise_section_fallback, optimi
 from ..kernels.section import NO_COAST, run, simulate
 from ..results import SectionResult, Trajectory
 from ..vehicles import electric as el
+from ..vehicles.tractive_effort import DieselTractiveEffortVehicle
 from .inputs import section_label
 
 
@@ -47,8 +48,9 @@ def idle_fuel_rate_kg_s(vehicle):
     if vehicle.cost_is_energy:
         return 0.0
     veh = pack_vehicle(vehicle)
-    if isinstance(vehicle, el.DieselElectricVehicle):
-        # the generator set feeding the electrical auxiliaries (idle without them)
+    if isinstance(vehicle, (el.DieselElectricVehicle, DieselTractiveEffortVehicle)):
+        # the generator set feeding the electrical auxiliaries (idle without them); a diesel
+        # tractive-effort vehicle's engine driving its auxiliaries, from the same table over power
         table = veh.genset_fuel_kg_s
         return float(np.interp(vehicle.aux_power_w, np.arange(table.size) / veh.drive.genset_inv_step_1_w, table))
     eng, mg = veh.engine, veh.mg
@@ -200,7 +202,7 @@ def optimise_chunk(vehicle, sections, targets, q, braking, settings, soc0=None, 
     goal = -1.0 if soc_goal is None else float(soc_goal)
     out = []
     for sec, target in zip(sections, targets):
-        psec, lim = packed_section(sec, vehicle, settings.braking, q), pack_limits(settings, max_steps_for(sec))
+        psec, lim = packed_section(sec, vehicle, settings.plan, q), pack_limits(settings, max_steps_for(sec))
         if braking:
             r = optimise_braking(veh, psec, sec.length_m, target, soc0, lim, goal)
             q_opt = r.q
@@ -243,7 +245,7 @@ def carry_deficits(vehicle, sections, targets, rows, q, braking, settings):
             row = optimise_chunk(vehicle, [sec], [target], q, braking, settings, soc0=soc, soc_goal=start)[0]
         soc_starts.append(soc)
         if row.status == SEARCH_SOC_LOW:
-            r = run(veh, packed_section(sec, vehicle, settings.braking, row.q), sec.length_m, row.p_va, row.s_cr_m,
+            r = run(veh, packed_section(sec, vehicle, settings.plan, row.q), sec.length_m, row.p_va, row.s_cr_m,
                     row.q, -1.0, soc, max_steps_for(sec))
             deficits.append((sec.index, soc, float(r.soc_end)))
             row = row._replace(status=SEARCH_OK, x=-1.0, cost=float(r.cost))

@@ -97,9 +97,9 @@ from ..kernels.pack import max_steps_for, pack_vehicle
 from ..results import BATTERY_FIELDS, ELECTRIC_FIELDS, HYBRID_FIELDS, TRAJECTORY_FIELDS
 from ..vehicles.components import GRAVITY_M_S2, RPM
 from ..vehicles.conventional import HydroMechanicVehicle, SimpleVehicle
-from ..vehicles.tractive_effort import TractiveEffortVehicle
+from ..vehicles.tractive_effort import DieselTractiveEffortVehicle, TractiveEffortVehicle
 from .twin_braking import ON_CURVE_REL_TOL as CURVE_ON_REL_TOL
-from .twin_braking import BrakingCurves
+from .twin_braking import BrakingCurves, CoastingCurves
 
 # --- planner constants (the kernel's; a test checks that they are equal)
 EPS_X = 1e-6  # [m] positions closer than this are the same point
@@ -115,7 +115,9 @@ ECMS_TIE_BAND = 1e-3  # ECMS: width of the pure-electric tie band, in idle fuel 
 ECMS_TIE_EPS = 1e-12  # ECMS: cost differences below this many idle fuel flows are rounding [-]
 
 # what ended a phase before the end of the step
-_NO_EVENT, _CRUISE_END, _CURVE_REACHED, _TARGET_SPEED_REACHED, _STOPPED, _PIECE_STARTS, _STATION_REACHED = range(7)
+_NO_EVENT, _CURVE_REACHED, _TARGET_SPEED_REACHED, _STOPPED, _PIECE_STARTS, _STATION_REACHED = 0, 2, 3, 4, 5, 6
+_CRUISE_END = 1
+_COAST_IN = 7  # eco family: a limit drop's coasting curve reached
 
 # operating modes of the parallel hybrid (paper Sec. III); 0 in the record of other vehicles
 MODE_ENGINE = 1  # pure ICE
@@ -546,17 +548,99 @@ class EffortCurveTraction(SimpleTraction):
     """
 
     effort: UniformTable = None
+    efficiency_map: "UniformTable2" = None
 
     @classmethod
     def of(cls, vehicle):
         packed = pack_vehicle(vehicle)
         return cls(force_max_n=float(max(f for _, f in vehicle.effort_curve)), power_max_w=math.inf,
                    efficiency=vehicle.efficiency, regen_fraction=vehicle.regen_fraction,
-                   effort=UniformTable.from_packed(packed.effort_force_n, packed.drive.effort_inv_step_s_m))
+                   effort=UniformTable.from_packed(packed.effort_force_n, packed.drive.effort_inv_step_s_m),
+                   efficiency_map=UniformTable2.from_packed(packed))
 
     def max_traction_force_n(self, gear, v_m_s):
         """The effort curve at ``v_m_s`` (within the force cap, its own maximum) [N]."""
         return min(super().max_traction_force_n(gear, v_m_s), self.effort(v_m_s))
+
+    def phase_cost(self, demand, soc, boost):
+        """As the simple vehicle's, the efficiency the map's at the phase's mean speed and wheel force
+        (a constant efficiency is its one-value map)."""
+        work = demand.wheel_force_n * demand.distance_m
+        if demand.pulling:
+            return PhaseCost(fuel=work / self.efficiency_at(demand))
+        return super().phase_cost(demand, soc, boost)
+
+    def efficiency_at(self, demand):
+        """The map at the phase's mean speed and wheel force, or the constant where none is given."""
+        if self.efficiency is not None:
+            return self.efficiency
+        return self.efficiency_map(demand.v_mean_m_s, demand.wheel_force_n)
+
+
+@dataclass(frozen=True)
+class DieselEffortCurveTraction(EffortCurveTraction):
+    """The diesel tractive-effort vehicle (``fastrail.DieselTractiveEffortVehicle``): the effort curve and
+    efficiency (map) of :class:`EffortCurveTraction`, the fuel of the diesel-electric vehicle's generator
+    set (as :meth:`ElectricTraction.genset_phase`, the set's efficiency 1): the engine delivers wheel power /
+    efficiency + auxiliaries pulling, the auxiliaries alone otherwise; the packed fuel table over engine
+    power (``fastrail.kernels.pack.engine_fuel_tables``)."""
+
+    aux_power_w: float = 0.0
+    genset_fuel: UniformTable = None
+    genset_speed: UniformTable = None
+    generator_efficiency: float = 1.0
+
+    @classmethod
+    def of(cls, vehicle):
+        packed = pack_vehicle(vehicle)
+        base = EffortCurveTraction.of(vehicle)
+        step = packed.drive.genset_inv_step_1_w
+        return cls(**base.__dict__, aux_power_w=vehicle.aux_power_w,
+                   genset_fuel=UniformTable.from_packed(packed.genset_fuel_kg_s, step),
+                   genset_speed=UniformTable.from_packed(packed.genset_speed_rad_s, step))
+
+    def engine_phase(self, engine_power_w, duration_s):
+        """The fuel map's rate at the engine power; the map has no engine speeds (recorded as 0)."""
+        point = EnginePoint(speed_rad_s=self.genset_speed(engine_power_w), torque_nm=0.0,
+                            fuel_rate_kg_s=self.genset_fuel(engine_power_w), load=1.0)
+        return PhaseCost(fuel=point.fuel_rate_kg_s * duration_s, engine=point, supply_j=engine_power_w * duration_s)
+
+    def phase_cost(self, demand, soc, boost):
+        if demand.pulling:
+            eff = self.efficiency_at(demand)
+            p_engine = demand.wheel_force_n * demand.v_mean_m_s / eff + self.aux_power_w
+            return self.engine_phase(p_engine, demand.duration_s)
+        return self.engine_phase(self.aux_power_w, demand.duration_s)
+
+
+@dataclass(frozen=True)
+class UniformTable2:
+    """A map over (x, y) sampled on the uniform grids 0, dx, ... and 0, dy, ..., bilinear in between and
+    held at the edges: the packed efficiency map of a tractive-effort vehicle
+    (``fastrail.kernels.pack.efficiency_map_table``), written with the kernel's operations."""
+
+    inv_dx: float
+    inv_dy: float
+    rows: tuple  # rows[i][j] at x = i dx, y = j dy
+
+    @classmethod
+    def from_packed(cls, packed):
+        d = packed.drive
+        n = int(d.effmap_n_efforts)
+        flat = [float(x) for x in packed.efficiency_map]
+        return cls(float(d.effmap_inv_step_s_m), float(d.effmap_inv_step_1_n),
+                   tuple(tuple(flat[k:k + n]) for k in range(0, len(flat), n)))
+
+    def __call__(self, x, y):
+        nx, ny = len(self.rows) - 1, len(self.rows[0]) - 1
+        u = min(max(x * self.inv_dx, 0.0), float(nx))
+        i = min(int(u), nx - 1)
+        w = min(max(y * self.inv_dy, 0.0), float(ny))
+        j = min(int(w), ny - 1)
+        r0, r1 = self.rows[i], self.rows[i + 1]
+        lo = r0[j] + (w - j) * (r0[j + 1] - r0[j])
+        hi = r1[j] + (w - j) * (r1[j + 1] - r1[j])
+        return lo + (u - i) * (hi - lo)
 
 
 @dataclass(frozen=True)
@@ -1161,8 +1245,9 @@ def train_model(vehicle):
         return Train(**common, davis_a_n=vehicle.davis_a_n, davis_b_n_s_m=vehicle.davis_b_n_s_m,
                      davis_c_n_s2_m2=vehicle.davis_c_n_s2_m2, powertrain=SimpleTraction.of(vehicle))
     if isinstance(vehicle, TractiveEffortVehicle):
+        traction = DieselEffortCurveTraction if isinstance(vehicle, DieselTractiveEffortVehicle) else EffortCurveTraction
         return Train(**common, davis_a_n=vehicle.davis_a_n, davis_b_n_s_m=vehicle.davis_b_n_s_m,
-                     davis_c_n_s2_m2=vehicle.davis_c_n_s2_m2, powertrain=EffortCurveTraction.of(vehicle))
+                     davis_c_n_s2_m2=vehicle.davis_c_n_s2_m2, powertrain=traction.of(vehicle))
 
     if vehicle.is_electric:
         # the planner's braking deceleration (lowered without a friction brake), Davis resistance
@@ -1343,7 +1428,10 @@ class Run:
     def __init__(self, vehicle, section, p_va, s_cr, q, x=0.0, soc0=None, braking="paper"):
         self.train = train_model(vehicle)
         # "curve": braking curves from the real brake (twin_braking); "paper": parabolae at b
-        self.curves = BrakingCurves(vehicle, section, q, self.train) if braking == "curve" else None
+        self.curves = BrakingCurves(vehicle, section, q, self.train) if braking in ("curve", "eco") else None
+        # "eco": the regime family that coasts along a limit drop's coasting curve into it (twin_braking)
+        self.coast = CoastingCurves(vehicle, section, self.train) if braking == "eco" else None
+        self.coasting_in = False
         self.powertrain = self.train.powertrain
         self.line = LineAhead(section)
         self.length_m = float(section.length_m)
@@ -1411,7 +1499,8 @@ class Run:
     def transition(self, v_cap):
         """T1-T5 of Fig. 3 at the step start, one at most. Braking starts inside steps."""
         if self.regime == ACCEL:
-            if self.departed and self.s_m > self.s_cr_m:
+            # past s_cr once v_d is reached, even by the departure acceleration: no one-step cruise
+            if self.s_m > self.s_cr_m and (self.departed or self.v_m_s >= v_cap - EPS_V):
                 self.regime = COAST
             elif self.v_m_s >= v_cap - EPS_V:
                 self.regime = CRUISE
@@ -1424,7 +1513,7 @@ class Run:
     def crawling(self, time_left_s):
         """Coasting that would end the phase below the crawl speed V_COAST_MIN."""
         a_coast = self.train.acceleration_m_s2(-(self.resistance_n + self.gradient_force_n))
-        return self.regime == COAST and self.v_m_s + a_coast * time_left_s < V_COAST_MIN
+        return self.regime == COAST and not self.coasting_in and self.v_m_s + a_coast * time_left_s < V_COAST_MIN
 
     def cruise_or_coast(self):
         """Regime after braking: coast past the cruise end, cruise before it."""
@@ -1455,6 +1544,23 @@ class Run:
             return best_j, self.curves.chord_decel_m_s2(best_j, s, v, time_left_s, x, v_t), True
         if best_j == self.line.stop_index and x - s < FINAL_CRAWL_M:
             return best_j, (v * v - v_t * v_t) / (2.0 * (x - s)), False
+        return best_j, 0.0, False
+
+    def active_coast_target(self, time_left_s):
+        """The eco family's coasting target: (index, chord deceleration, on its curve) of the lowest
+        coasting curve of a limit drop ahead (the stop has none)."""
+        best_j, best_w = -1, math.inf
+        s, v = self.s_m, self.v_m_s
+        for j, x, v_target in self.line.targets():
+            if j != self.line.stop_index and v_target < v - EPS_V and x - s > EPS_X:
+                w = self.coast.w_at(j, x, s)
+                if w < best_w:
+                    best_j, best_w = j, w
+        if best_j < 0:
+            return -1, 0.0, False
+        x, v_t = self.line.target_x[best_j], self.line.target_v[best_j]
+        if v * v - v_t * v_t >= (best_w - v_t * v_t) * (1.0 - CURVE_ON_REL_TOL):
+            return best_j, self.coast.chord_decel_m_s2(best_j, s, v, time_left_s, x, v_t), True
         return best_j, 0.0, False
 
     def active_braking_target(self):
@@ -1490,6 +1596,8 @@ class Run:
             # hold the cap, braking if the train would run faster (a_to_cap < 0), within the comfort
             # limits -- but never ask for more than the traction limit on a climb
             return min(self.a_traction_m_s2, max(-a_max, min(a_max, a_to_cap))), False
+        if self.regime == COAST and self.coasting_in:
+            return -brake_decel, True  # along the coasting curve: no traction, no brake
         if self.regime == COAST:
             a_coast = self.train.acceleration_m_s2(-(self.resistance_n + self.gradient_force_n))
             if self.v_m_s + a_coast * time_left_s > v_cap:
@@ -1518,14 +1626,26 @@ class Run:
                 on_curve = a == -brake_decel
                 tau, event = t_target, (_TARGET_SPEED_REACHED if on_curve or v_target > 0.0 else _STOPPED)
         else:
+            if self.coasting_in and a < 0.0:
+                t_target = (v - self.line.target_v[target_j]) / -a
+                if t_target <= tau:
+                    tau, event = t_target, _TARGET_SPEED_REACHED
             for _j, x, v_target in self.line.targets():
-                if x > s + EPS_X:
+                # coasting into a drop, its own braking curve meets the coasting curve only there
+                if x > s + EPS_X and not (self.coasting_in and _j == target_j):
                     if self.curves is not None:
                         t_curve = self.curves.crossing_s(_j, s, v, a, tau, x, v_target)
                     else:
                         t_curve = braking_curve_crossing_s(s, v, a, self.b_m_s2, x, v_target, tau)
                     if t_curve < tau:
                         tau, event = t_curve, _CURVE_REACHED
+            if self.coast is not None and self.regime in (ACCEL, CRUISE):
+                # powered running meets a limit drop's coasting curve (after the braking curves: a tie brakes)
+                for _j, x, v_target in self.line.targets():
+                    if _j != self.line.stop_index and x > s + EPS_X:
+                        t_coast = self.coast.crossing_s(_j, s, v, a, tau, x, v_target)
+                        if t_coast < tau:
+                            tau, event = t_coast, _COAST_IN
             if a < 0.0 and v + a * tau < 0.0:
                 tau, event = -v / a, _STOPPED
         # forces and the cruise speed change where a gradient or limit piece starts
@@ -1593,13 +1713,21 @@ class Run:
             self.line.pass_targets(self.s_m)
             if self.regime != ACCEL:
                 self.departed = True
+            coast_j, coast_decel = -1, 0.0
+            if self.coasting_in:
+                # before the traction limit is looked up: off the coasting curve the run cruises on
+                coast_j, coast_decel, on_curve = self.active_coast_target(tally.time_left_s)
+                if not on_curve:
+                    self.coasting_in = False
+                    coast_j, coast_decel = -1, 0.0
+                    self.regime = self.cruise_or_coast()
             self.crawl = self.crawling(tally.time_left_s)
             if self.f_max_n is None and (self.regime != COAST or self.crawl):
                 self.close_clutch()
                 if self.v_m_s <= 0.0 and self.regime == ACCEL and self.a_traction_m_s2 <= 0.0:
                     tally.stalled = True  # standing, and the uphill is too steep to move off
                     break
-            target_j, brake_decel = -1, 0.0
+            target_j, brake_decel = coast_j, coast_decel
             if self.regime == BRAKE and self.s_m >= self.length_m:
                 tally.arrived = True  # rounding put the last crawl a hair past the station
                 break
@@ -1631,7 +1759,12 @@ class Run:
                 self.regime = COAST
             elif event == _CURVE_REACHED:
                 self.regime = BRAKE
+                self.coasting_in = False
+            elif event == _COAST_IN:
+                self.regime = COAST
+                self.coasting_in = True
             elif event == _TARGET_SPEED_REACHED:
+                self.coasting_in = False
                 self.v_m_s = self.line.target_v[target_j]
                 # the station: on its braking curve, or at rest; an arrival speed reached short of it
                 # off the curve (a steep climb) runs on
@@ -1757,7 +1890,8 @@ def simulate_reference(vehicle, section, p_va, s_cr, q=1.0, max_steps=None, x=0.
     float64 arrays. ``max_steps`` defaults to ``fastrail.kernels.pack.max_steps_for(section)``; ``x`` is
     the boosting factor of eq. (9) and ``soc0`` the starting SOC (the battery's ``soc_start`` by
     default); a vehicle without an active battery ignores ``x`` and returns ``soc0`` unchanged.
-    ``braking`` is the method: ``"paper"`` (constant deceleration) or ``"curve"`` (twin_braking).
+    ``braking`` is the method: ``"paper"`` (constant deceleration), ``"curve"`` (twin_braking) or ``"eco"``
+    (the eco regime family: curve braking plus coasting into every limit drop).
     """
     if max_steps is None:
         max_steps = max_steps_for(section)
