@@ -3,6 +3,7 @@
 import numpy as np
 
 from fastrail.kernels.codes import ACCEL, BRAKE, CRUISE
+from fastrail.kernels.pack import pack_vehicle
 from fastrail.vehicles.components import RPM
 from fastrail.vehicles.conventional import SimpleVehicle
 from fastrail.vehicles.tractive_effort import TractiveEffortVehicle
@@ -82,22 +83,12 @@ def check_powertrain(vehicle, section, res):
     assert np.all(w >= e.idle_speed_rpm * RPM - 1e-9)
     assert np.all(w <= e.max_speed_rpm * RPM + 1e-9)
     t_full = np.interp(w / RPM, e.full_load_speed_rpm, e.full_load_torque_nm)
-    # the traction limit is the step-start speed's and the engine point the mean speed's (kernels.section):
-    # in a locked gear the torque of a full-load step is the full-load torque at the step-start speed
-    v_mean = tr.v_m_s + 0.5 * tr.a_m_s2 * tr.dt_s
-    with np.errstate(divide="ignore", invalid="ignore"):
-        w_start = np.where(v_mean > 0.0, w * tr.v_m_s / v_mean, w)
-    t_full = np.maximum(t_full, np.interp(w_start / RPM, e.full_load_speed_rpm, e.full_load_torque_nm))
-    # in the converter the engine point at the mean speed can lie above full load by the step's lag:
-    # the force is the step start's full-load force, the work it does F ds = F (v + a tau / 2) tau, so
-    # the engine delivers at most the share a tau / (2 v) more than at the step start (kernels.section)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        lag = np.where(tr.v_m_s > 0.0, np.maximum(tr.a_m_s2, 0.0) * tr.dt_s / (2.0 * tr.v_m_s), 0.0)
-    assert np.all(tr.engine_torque_nm[engaged] <= t_full[engaged] * (1 + np.maximum(lag[engaged], 1e-3)) + 1e-6)
-    # gearbox input torque limit: engine torque less the auxiliaries of eq. (1); in the converter
-    # range the engine point comes from the converter's inverse tables (linear on 801 nodes, ~1e-5)
+    assert np.all(tr.engine_torque_nm[engaged] <= t_full[engaged] * (1 + 1e-3) + 1e-6)
+    # gearbox input torque limit: engine torque less the auxiliaries of eq. (1), through clutch C (a
+    # hybrid's C1); in the converter range the engine point comes from the converter's inverse tables
+    # (linear on 801 nodes, ~1e-5)
     p_e = tr.engine_torque_nm * w
-    t_in = ((1 - e.aux_cooling_share) * p_e - e.aux_const_w) / w
+    t_in = pack_vehicle(vehicle).transmission.clutch_efficiency * ((1 - e.aux_cooling_share) * p_e - e.aux_const_w) / w
     assert np.all(t_in <= g.input_torque_max_nm * (1 + 1e-4))
     # gears in range, one shift at most per step while the clutch stays closed
     assert np.all((tr.gear >= 1) & (tr.gear <= len(g.ratios)))

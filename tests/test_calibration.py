@@ -13,6 +13,7 @@ import pytest
 import fastrail
 from fastrail.errors import FastrailError
 from fastrail.kernels.codes import ACCEL
+from fastrail.kernels.pack import pack_vehicle
 from fastrail.studies.full_load_effort import full_load_effort_n
 from fastrail.track import KMH
 
@@ -63,20 +64,35 @@ def test_converter_range_and_steps_as_measured(deviation_pct):
 
 
 def test_full_load_effort_is_the_kernel_traction_limit_in_a_full_load_run():
-    # a flat straight run at full traction: the recorded force equals the function's wherever the
-    # comfort limit does not bind and the gear held is the function's (the kernel shifts on the
-    # previous step's speed, up to one step later)
+    # a flat straight run at full traction: the recorded force is the lower of the function's at the
+    # step-start speed and at the step's farthest mean speed v + a0 / 2 (kernels.section: the engine
+    # point is booked at the mean speed), wherever the comfort limit does not bind and the gear held
+    # is the function's at both (the kernel shifts on the previous step's speed, up to one step later)
     veh = fastrail.load_vehicle("vt642").replace(accel_max_m_s2=5.0)
     track = fastrail.Track(stations_m=[0.0, 12000.0], speed_limits=[(0.0, 12000.0, 120 * KMH)],
                            return_journey=False)
     rec = fastrail.time_optimal(veh, track).sections[0].trajectory
     # a row's speed is its step's start speed; the last steps before 120 km/h meet the limit with
-    # less than full force
-    accel = (rec.regime == ACCEL) & (rec.v_m_s > 1.0) & (rec.v_m_s < 115 * KMH)
-    force, gear = full_load_effort_n(veh, rec.v_m_s[accel])
-    same = gear == rec.gear[accel] - 1  # the record's gears count from 1
-    assert accel.sum() > 100 and same.mean() > 0.9
-    np.testing.assert_allclose(rec.traction_force_n[accel][same], force[same], rtol=1e-9)
+    # less than full force (and no event cuts a step on this line: one phase per step)
+    accel = (rec.regime == ACCEL) & (rec.v_m_s > 1.0) & (rec.v_m_s < 115 * KMH) & (rec.dt_s == 1.0)
+    v0 = rec.v_m_s[accel]
+    force0, gear0 = full_load_effort_n(veh, v0)
+    body = pack_vehicle(veh).body
+    resistance = body.res_const_n + body.res_linear_n_s_m * v0 + body.res_quad_n_s2_m2 * v0 * v0
+    v_far = v0 + 0.5 * (force0 - resistance) / (body.rot_factor * body.mass_kg)
+    force_far, gear_far = full_load_effort_n(veh, v_far)
+    # the converter state is the step start's: compare only where both points share it
+    lockup = pack_vehicle(veh).transmission.lockup_turbine_speed_rad_s
+    kw = pack_vehicle(veh).gear_turbine_speed
+    same_state = (kw[0] * v0 < lockup) == (kw[0] * v_far < lockup)
+    same = (gear0 == rec.gear[accel] - 1) & (gear_far == gear0) & same_state  # the record's gears count from 1
+    assert accel.sum() > 100 and same.mean() > 0.85
+    expected = np.minimum(force0, force_far)
+    np.testing.assert_allclose(rec.traction_force_n[accel][same], expected[same], rtol=1e-9)
+    # and the mean-speed point binds somewhere: in the converter and above the torque peak the
+    # full-load force falls with speed
+    assert np.mean(force_far[same] < force0[same]) > 0.5
+
 
 def test_refuses_other_kinds_and_bad_speeds():
     with pytest.raises(FastrailError, match="kind"):

@@ -64,7 +64,8 @@ def test_gearbox_torque_limit_active_all_the_way(vt642):
     tr = res.trajectory
     e = weak.engine
     p_e = tr.engine_torque_nm * tr.engine_speed_rad_s
-    t_in = ((1 - e.aux_cooling_share) * p_e - e.aux_const_w) / tr.engine_speed_rad_s
+    # the gearbox input: the engine's torque less the auxiliaries, through clutch C
+    t_in = weak.clutch_efficiency * ((1 - e.aux_cooling_share) * p_e - e.aux_const_w) / tr.engine_speed_rad_s
     accel = (tr.regime == fastrail.kernels.codes.ACCEL) & (tr.v_m_s > 8.0)
     assert accel.sum() > 20
     np.testing.assert_allclose(t_in[accel], 500.0, rtol=1e-4)  # the limit binds throughout

@@ -263,9 +263,9 @@ def test_shifts_through_every_gear_and_locks_the_converter():
 def test_part_load_shifts_while_cruising_in_a_hilly_run():
     section = one_section(9000.0, ((None, None, 90.0),), gradients=[(2000.0, 4000.0, 0.018),
                                                                      (4000.0, 6000.0, -0.012)])
-    # v_d = 45.6 km/h: gears 3 and 4 (0.37-0.39 shift while cruising since clutch C's 0.99 and the
-    # mean-speed engine point; 0.4, the value before, now holds 4th throughout)
-    _, record = assert_twin_matches(VT642, section, 0.38, NO_COAST)
+    # v_d = 44.4 km/h: gears 3 and 4 (p_va 0.364-0.378 shift while cruising since the traction limit
+    # at the mean speed (issue 13); 0.38, the value before, now holds 4th throughout)
+    _, record = assert_twin_matches(VT642, section, 0.37, NO_COAST)
     cruising = (record["regime"] == CRUISE) & traction_steps(record)
     assert cruising.any()
     assert len(set(record["gear"][cruising])) >= 2  # the load changes the gear while cruising

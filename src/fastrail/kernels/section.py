@@ -4,19 +4,22 @@ Structure of a step (paper Fig. 2 with the planner of Sec. II-B):
 
 1. at most one regime transition (T1-T5 of Fig. 3) from the state at the step start;
 2. the gear for this step from the previous step's gear and load (the paper's footnote);
-3. maximum traction, the speed-dependent resistance, the gear and the converter state held over the
-   step from its start speed (explicit Euler in speed); the engine's and the M/G's operating point
-   in each phase from the phase's mean speed ds / tau = v + a tau / 2, so that the shaft does the
-   wheel work F ds through the efficiencies (energy balances per phase, like the electric kinds'
-   F ds / efficiency and the DP's time-mean speed): one multiply-add per phase, no iteration. The
-   price of keeping the force explicit: at full load the engine then delivers F(v0) (v0 + a tau / 2),
-   up to a tau / (2 v0) above its full-load power (0.4 % at 0.3 m/s^2 and 40 km/h) -- the step's lag,
-   now booked as fuel instead of as wheel work that no engine delivered;
+3. the speed-dependent resistance and the gear held over the step from its start speed (explicit
+   Euler in speed); the engine's and the M/G's operating point in each phase from the phase's mean
+   speed ds / tau = v + a tau / 2, so that the shaft does the wheel work F ds through the
+   efficiencies (energy balances per phase, like the electric kinds' F ds / efficiency and the DP's
+   time-mean speed); and so that the engine can deliver that point, a diesel's traction limit in a
+   phase is the lower of its full-load forces at the phase-start speed and at the phase's farthest
+   mean speed v + a0 tau / 2 (a0 the acceleration the first allows: a predictor step). The
+   full-load force is concave in speed within one converter state (the converter's falls with
+   turbine speed; a locked gear's is the engine's full-load torque less the auxiliaries' P / w), so
+   the engine stays within its full-load torque and the gearbox input limit at every mean speed the
+   phase can take;
 4. the step is cut into phases at the events that fall inside it -- the cruise end s_cr (T4),
    a braking curve reached (T6), the final braking speed or the stop reached (T3), the start of a
    new gradient or speed-limit piece (forces and cruise speed change there, T2 where the limit
-   rises) -- so that time and fuel are continuous in p_va and s_cr, and the stop lands on the
-   station.
+   rises), the converter's lock-up speed (first gear locks there) -- so that time and fuel are
+   continuous in p_va and s_cr, and the stop lands on the station.
 
 Braking curves: for every speed-limit drop ahead and for the stop, v^2 = v_b^2 + 2 b (x_b - s); the
 planner brakes along the lowest of them at b = q * braking deceleration, so the limit is never
@@ -103,6 +106,7 @@ EV_ZERO = 4  # speed fell to zero while not braking for the stop
 EV_PIECE = 5  # a gradient or speed-limit piece starts: forces and the cruise speed change here
 EV_ARRIVE = 6  # the station reached outside braking (an arrival speed above zero)
 EV_COAST_IN = 7  # eco family: a limit drop's coasting curve reached -> coast along it into the drop
+EV_LOCKUP = 8  # the converter's turbine reaches the lock-up speed: first gear locks for the rest of the step
 
 
 @jit_inline
@@ -197,6 +201,8 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
     n_gears = kw.shape[0]
     cy_end = c_tr.shape[0] - 1
     y_max = cy_end / cy_inv if hydro else 0.0
+    v_lock = tr.lockup_turbine_speed_rad_s / kw[0] if hydro else 0.0  # train speed at the lock-up
+    conv = False
     p_idle = engine_power(0.0, w_idle, eng)
     t_idle = p_idle / w_idle if hydro else 0.0
     idle_rate = body.n_units * fuel_rate(eng, w_idle, p_idle) if hydro else 0.0
@@ -268,6 +274,8 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
         f_res = body.res_const_n * cos_g + body.res_linear_n_s_m * v + body.res_quad_n_s2_m2 * v * v
         was_engaged = engaged
         f_max = -1.0
+        geared = False  # gear of this step chosen: once, from the step-start speed
+        locked_up = False  # the lock-up clutch closed inside this step (EV_LOCKUP)
         a_trac = 0.0
         stalled = False
         s0 = s
@@ -326,8 +334,9 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
             crawl = False
             if regime == COAST and not coasting_in:
                 crawl = v - (f_res + f_grad) * inv_meff * tau_rem < V_COAST_MIN
-            if f_max < 0.0 and (regime != COAST or crawl):
-                if hydro:
+            if hydro and (regime != COAST or crawl):
+                if not geared:
+                    geared = True
                     if was_engaged:
                         gear = shift(gear, n_gears, kw[gear] * v0, load, tr)
                     else:
@@ -336,15 +345,32 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
                         gear = 0
                         while gear < n_gears - 1 and kw[gear] * v0 >= up:
                             gear += 1
-                    w_t = kw[gear] * v0
-                    if gear == 0 and w_t < tr.lockup_turbine_speed_rad_s:
+                # the converter drives below the lock-up speed; a phase that reaches it ends there
+                # (EV_LOCKUP), so that every phase's operating point lies in one state
+                conv = gear == 0 and v < v_lock and not locked_up
+                # the engine's operating point is booked at each phase's mean speed (below), so the
+                # force must be one the engine holds there: the lower of the full-load forces at the
+                # phase start and at its farthest mean speed v + a0 tau_rem / 2 (a0 from the first);
+                # the full-load force is concave in speed, so it holds at every speed between
+                f_max = body.adhesion_force_max_n
+                v_ev = v
+                for _ev in range(2):
+                    if _ev == 1:
+                        v_ev = max(0.0, v + 0.5 * min(amax, (f_max - f_res - f_grad) * inv_meff) * tau_rem)
+                    w_t = kw[gear] * v_ev
+                    if conv:
                         # converter: max turbine torque with the engine on its full-load curve
                         t_in = table(w_t, ct_inv, ct_t)
                     else:
                         w_e = max(w_t, w_idle)
                         t_in = clamp_input_torque(table(w_e, tq_inv, av_t), w_e, eng.max_speed_rad_s, tr.input_torque_max_nm)
-                    f_max = min(body.adhesion_force_max_n, body.n_units * t_in * kf[gear])
-                elif effort_on:
+                    f_max = min(f_max, body.n_units * t_in * kf[gear])
+                a_trac = (f_max - f_res - f_grad) * inv_meff
+                if v <= 0.0 and regime == ACCEL and a_trac <= 0.0:
+                    stalled = True
+                    break
+            elif f_max < 0.0 and (regime != COAST or crawl):
+                if effort_on:
                     f_max = traction_force_max(drv, effort, v0)
                 else:
                     f_max = simple_force_max(drv.force_max_n, drv.power_max_w, v0)
@@ -462,6 +488,11 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
                 if a < 0.0 and v + a * tau < 0.0:
                     tau = -v / a
                     ev = EV_ZERO
+                if conv and a > 0.0 and (regime != COAST or crawl) and v + a * tau > v_lock:
+                    tl = (v_lock - v) / a
+                    if tl < tau:
+                        tau = tl
+                        ev = EV_LOCKUP
             # next gradient or speed-limit piece inside the phase: cut there, so that position-
             # dependent forces change where the track changes and not at the next step start
             x_next = length
@@ -494,7 +525,7 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
                     # from the phase's mean speed ds / tau: shaft work = wheel work F ds / efficiencies
                     t_t = f_net / (body.n_units * kf[gear])
                     w_t = kw[gear] * (v + 0.5 * a * tau)
-                    if gear == 0 and kw[gear] * v0 < tr.lockup_turbine_speed_rad_s:
+                    if conv:
                         w_e, t_p = pump_point(t_t, w_t, y_max, tr.converter_speed_ratio_max, cy_inv, c_tr, c_trl)
                     else:
                         w_e = w_t
@@ -717,6 +748,9 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
             elif ev == EV_ZERO:
                 v = 0.0
                 regime = ACCEL
+            elif ev == EV_LOCKUP:
+                v = v_lock
+                locked_up = True
             elif ev == EV_PIECE:
                 s = x_next  # exactly on the boundary, so the pointers below move on
                 if i_grd + 1 < n_grd and grd_x[i_grd + 1] <= s + EPS_X:

@@ -118,6 +118,7 @@ ECMS_TIE_EPS = 1e-12  # ECMS: cost differences below this many idle fuel flows a
 _NO_EVENT, _CURVE_REACHED, _TARGET_SPEED_REACHED, _STOPPED, _PIECE_STARTS, _STATION_REACHED = 0, 2, 3, 4, 5, 6
 _CRUISE_END = 1
 _COAST_IN = 7  # eco family: a limit drop's coasting curve reached
+_LOCKUP = 8  # the converter's turbine reaches the lock-up speed: first gear locks for the rest of the step
 
 # operating modes of the parallel hybrid (paper Sec. III); 0 in the record of other vehicles
 MODE_ENGINE = 1  # pure ICE
@@ -200,13 +201,14 @@ class PhaseDemand:
     """What the planner asks of the powertrain in one phase."""
 
     gear: int  # of this step (zero-based)
-    v_step_start_m_s: float  # the speed the gear, the traction limit and the converter state are decided at
+    v_step_start_m_s: float  # the speed the gear is decided at
     wheel_force_n: float  # of the whole vehicle: > 0 pulling, < 0 braking, 0 rolling freely
     pulling: bool  # the wheels pull: a positive force outside coasting
     distance_m: float
     duration_s: float
     v_phase_start_m_s: float = 0.0  # speed at the phase start (electric brake's power cap, mean power)
     a_m_s2: float = 0.0  # acceleration over the phase
+    converter: bool = False  # first gear drives through the converter in this phase
 
     @property
     def v_phase_end_m_s(self):
@@ -396,6 +398,16 @@ class DieselPowertrain:
         """First gear drives through the converter until the lock-up clutch closes."""
         return gear == 0 and turbine_speed_rad_s < self.lockup_turbine_speed_rad_s
 
+    @property
+    def lockup_train_speed_m_s(self):
+        return self.lockup_turbine_speed_rad_s / self.gears[0].turbine_speed_per_train_speed
+
+    def converter_drives(self, gear, v_phase_start_m_s, locked_up):
+        """Whether a phase starting at ``v_phase_start_m_s`` drives through the converter: first gear
+        below the lock-up speed, unless the lock-up clutch closed earlier in the step (a phase that
+        reaches the lock-up speed ends there)."""
+        return gear == 0 and v_phase_start_m_s < self.lockup_train_speed_m_s and not locked_up
+
     def select_gear(self, gear, was_engaged, v_m_s, load, accelerating):
         """The gear for this step (zero-based).
 
@@ -435,10 +447,13 @@ class DieselPowertrain:
         torque = self.available_input_torque(engine_speed_rad_s)
         return min(max(torque, 0.0), self.input_torque_max_nm)
 
-    def max_traction_force_n(self, gear, v_m_s):
-        """Largest wheel force of the whole vehicle in ``gear`` at ``v_m_s``, capped by adhesion."""
+    def max_traction_force_n(self, gear, v_m_s, converter=None):
+        """Largest wheel force of the whole vehicle in ``gear`` at ``v_m_s``, capped by adhesion;
+        ``converter`` forces the converter state (default: the one at ``v_m_s``)."""
         turbine_speed = self.turbine_speed_rad_s(gear, v_m_s)
-        if self.in_converter(gear, turbine_speed):
+        if converter is None:
+            converter = self.in_converter(gear, turbine_speed)
+        if converter:
             # the converter multiplies the torque; the engine sits on its full-load curve
             input_torque = self.converter_turbine_torque(turbine_speed)
         else:
@@ -447,6 +462,21 @@ class DieselPowertrain:
             input_torque = self.max_input_torque_nm(engine_speed)
         per_units = self.n_units * input_torque * self.gears[gear].wheel_force_per_input_torque
         return min(self.adhesion_force_n, per_units)
+
+    limit_per_phase = True  # the traction limit is renewed in every traction phase (phase_traction_force_n)
+
+    def phase_traction_force_n(self, gear, converter, v_phase_start_m_s, time_left_s, acceleration_of):
+        """The traction limit of a phase: the lower of the full-load forces at the phase-start speed and
+        at the farthest mean speed the phase can reach, v + a0 tau / 2 with a0 = ``acceleration_of``
+        the first (the comfort limit included), in the phase's converter state.
+
+        The engine's operating point is taken at the phase's mean speed (:meth:`drive_shaft_point`);
+        the full-load force is concave in speed, so the engine holds this force at every mean speed
+        between the two.
+        """
+        force = self.max_traction_force_n(gear, v_phase_start_m_s, converter)
+        v_far = max(0.0, v_phase_start_m_s + 0.5 * acceleration_of(force) * time_left_s)
+        return min(force, self.max_traction_force_n(gear, v_far, converter))
 
     def converter_pump_point(self, turbine_speed_rad_s, turbine_torque_nm):
         """(engine speed, pump torque) that makes the converter deliver this turbine torque.
@@ -466,15 +496,14 @@ class DieselPowertrain:
             pump_torque = turbine_torque_nm / self.converter_torque_ratio(y)
         return engine_speed, pump_torque
 
-    def drive_shaft_point(self, gear, v_step_start_m_s, v_mean_m_s, wheel_force_n):
+    def drive_shaft_point(self, gear, converter, v_mean_m_s, wheel_force_n):
         """(speed, power) of one unit's drive shaft -- the gearbox input, or the converter's pump
         in first gear -- for a wheel force of the whole vehicle over a phase at mean speed
         ``v_mean_m_s``: wheel -> axle gear -> gearbox -> (converter) -> shaft. The shaft then does
-        the wheel work F ds / efficiencies; whether the converter drives is the step's state, decided
-        at ``v_step_start_m_s`` like the traction limit."""
+        the wheel work F ds / efficiencies; ``converter``: the phase's state (:meth:`converter_drives`)."""
         input_torque = wheel_force_n / (self.n_units * self.gears[gear].wheel_force_per_input_torque)
         turbine_speed = self.turbine_speed_rad_s(gear, v_mean_m_s)
-        if self.in_converter(gear, self.turbine_speed_rad_s(gear, v_step_start_m_s)):
+        if converter:
             shaft_speed, shaft_torque = self.converter_pump_point(turbine_speed, input_torque)
         else:
             shaft_speed, shaft_torque = turbine_speed, input_torque
@@ -484,10 +513,10 @@ class DieselPowertrain:
 
     # --- the energy of one phase
     def phase_cost(self, demand, soc, boost):
-        """Fuel [kg] of a phase: pulling, the engine point at the phase's mean speed (the gear and
-        the converter state chosen at the step-start speed); otherwise the engines idle. ``soc`` and ``boost`` are the hybrid's."""
+        """Fuel [kg] of a phase: pulling, the engine point at the phase's mean speed (the gear chosen
+        at the step-start speed, the converter state at the phase start); otherwise the engines idle. ``soc`` and ``boost`` are the hybrid's."""
         if demand.pulling:
-            speed, shaft_power = self.drive_shaft_point(demand.gear, demand.v_step_start_m_s, demand.v_mean_m_s,
+            speed, shaft_power = self.drive_shaft_point(demand.gear, demand.converter, demand.v_mean_m_s,
                                                         demand.wheel_force_n)
             point = self.engine_running(speed, shaft_power, self.engine_load(speed, shaft_power))
             return PhaseCost(fuel=point.fuel_rate_kg_s * demand.duration_s, engine=point)
@@ -511,6 +540,7 @@ class SimpleTraction:
     records_gear = False
     idle_speed_rad_s = 0.0
     idle_torque_nm = 0.0
+    limit_per_phase = False  # the step-start traction limit holds over the whole step
 
     @classmethod
     def of(cls, vehicle):
@@ -1082,7 +1112,7 @@ class ParallelHybrid(DieselPowertrain):
     def traction_phase(self, demand, soc, boost):
         """Modes 1-4: the engine and the M/G share the drive shaft power."""
         tau = demand.duration_s
-        speed, shaft_power = self.drive_shaft_point(demand.gear, demand.v_step_start_m_s, demand.v_mean_m_s,
+        speed, shaft_power = self.drive_shaft_point(demand.gear, demand.converter, demand.v_mean_m_s,
                                                     demand.wheel_force_n)
         pure_share = 0.0
         if self.strategy == "ecms":
@@ -1460,6 +1490,8 @@ class Run:
         # held over a step (explicit Euler in speed), changed at gradient pieces inside it
         self.v_step_start_m_s = 0.0
         self.f_max_n = None  # traction limit of this step, once the clutch has closed
+        self.converter = False  # first gear drives through the converter in this phase
+        self.locked_up = False  # the lock-up clutch closed inside this step
         self.resistance_n = 0.0
         self.a_traction_m_s2 = 0.0
         self.cos_grade = 0.0
@@ -1490,6 +1522,11 @@ class Run:
                                                 self.load, accelerating=self.regime == ACCEL)
         self.f_max_n = self.powertrain.max_traction_force_n(self.gear, self.v_step_start_m_s)
         self.set_step_forces()
+
+    def limited_acceleration(self, traction_force_n):
+        """The acceleration a traction force gives against resistance and gradient, within comfort."""
+        net = traction_force_n - self.resistance_n - self.gradient_force_n
+        return min(self.train.accel_max_m_s2, self.train.acceleration_m_s2(net))
 
     def speed_cap_m_s(self):
         """The planner's speed: v_d, or the limit where it is lower."""
@@ -1648,6 +1685,12 @@ class Run:
                             tau, event = t_coast, _COAST_IN
             if a < 0.0 and v + a * tau < 0.0:
                 tau, event = -v / a, _STOPPED
+            if self.converter and a > 0.0 and (self.regime != COAST or self.crawl):
+                v_lock = self.powertrain.lockup_train_speed_m_s
+                if v + a * tau > v_lock:
+                    t_lock = (v_lock - v) / a
+                    if t_lock < tau:
+                        tau, event = t_lock, _LOCKUP
         # forces and the cruise speed change where a gradient or limit piece starts
         x_piece = self.line.next_piece_start(self.length_m)
         if x_piece < self.length_m and distance_m(v, a, tau) > x_piece - s:
@@ -1687,7 +1730,8 @@ class Run:
         elif wheel_force < 0.0:
             tally.braking_work_j -= wheel_force * ds
         demand = PhaseDemand(gear=self.gear, v_step_start_m_s=self.v_step_start_m_s, wheel_force_n=wheel_force,
-                             pulling=pulling, distance_m=ds, duration_s=tau, v_phase_start_m_s=self.v_m_s, a_m_s2=a)
+                             pulling=pulling, distance_m=ds, duration_s=tau, v_phase_start_m_s=self.v_m_s, a_m_s2=a,
+                             converter=self.converter)
         cost = self.powertrain.phase_cost(demand, self.soc, self.boost)
         tally.fuel += cost.fuel
         if cost.engine is not None:
@@ -1722,9 +1766,16 @@ class Run:
                     coast_j, coast_decel = -1, 0.0
                     self.regime = self.cruise_or_coast()
             self.crawl = self.crawling(tally.time_left_s)
-            if self.f_max_n is None and (self.regime != COAST or self.crawl):
-                self.close_clutch()
-                if self.v_m_s <= 0.0 and self.regime == ACCEL and self.a_traction_m_s2 <= 0.0:
+            if self.regime != COAST or self.crawl:
+                renew = self.f_max_n is None or self.powertrain.limit_per_phase
+                if self.f_max_n is None:
+                    self.close_clutch()
+                if self.powertrain.limit_per_phase:
+                    self.converter = self.powertrain.converter_drives(self.gear, self.v_m_s, self.locked_up)
+                    self.f_max_n = self.powertrain.phase_traction_force_n(
+                        self.gear, self.converter, self.v_m_s, tally.time_left_s, self.limited_acceleration)
+                    self.set_step_forces()
+                if renew and self.v_m_s <= 0.0 and self.regime == ACCEL and self.a_traction_m_s2 <= 0.0:
                     tally.stalled = True  # standing, and the uphill is too steep to move off
                     break
             target_j, brake_decel = coast_j, coast_decel
@@ -1779,6 +1830,9 @@ class Run:
             elif event == _STOPPED:
                 self.v_m_s = 0.0
                 self.regime = ACCEL
+            elif event == _LOCKUP:
+                self.v_m_s = self.powertrain.lockup_train_speed_m_s
+                self.locked_up = True
             elif event == _PIECE_STARTS:
                 self.enter_piece(x_piece)
             if tally.time_left_s <= STEP_DONE_S:
@@ -1793,6 +1847,7 @@ class Run:
         self.transition(self.speed_cap_m_s())
         self.v_step_start_m_s = self.v_m_s
         self.f_max_n = None  # the clutch closes when first needed (close_clutch)
+        self.locked_up = False
         self.set_step_forces()
         self.was_engaged = self.engaged
         self.engaged = False
