@@ -8,7 +8,9 @@ import pytest
 
 import fastrail
 from conftest import line, simple_vehicle
+from electric_cases import diesel_electric
 from fastrail.kernels.codes import BRAKE, CRUISE
+from fastrail.solve.sections import idle_fuel_rate_kg_s
 from fastrail.studies.optimal_reference import DPGrid, build_problem, solve_compiled
 from fastrail.testing.twin_dp import build_problem_reference, solve_reference
 from fastrail.track import KMH
@@ -21,14 +23,18 @@ def twin_line():
                           gradients=[(100.0, 470.0, 0.01), (470.0, 800.0, -0.015)], return_journey=False)
 
 
-@pytest.mark.parametrize("kind", ["simple", "simple-regen", "diesel"])
+DE = diesel_electric()
+
+
+@pytest.mark.parametrize("kind", ["simple", "simple-regen", "diesel", "diesel-electric"])
 def test_kernel_equals_twin(kind, vt642):
-    veh = {"simple": simple_vehicle(), "simple-regen": simple_vehicle(regen_fraction=0.6), "diesel": vt642}[kind]
+    veh = {"simple": simple_vehicle(), "simple-regen": simple_vehicle(regen_fraction=0.6), "diesel": vt642,
+           "diesel-electric": DE}[kind]
     sec = twin_line().sections[0]
     grid = DPGrid(ds_m=60.0, da_m_s2=0.05)
     p_k, p_t = build_problem(veh, sec, grid), build_problem_reference(veh, sec, grid)
     assert p_k.n_nodes == p_t.n_nodes and p_k.n_stages == p_t.n_stages
-    scale = 1.0 if kind == "diesel" else 1e-7  # time prices of the right order: kg/s, W
+    scale = 1.0 if kind in ("diesel", "diesel-electric") else 1e-7  # time prices of the right order: kg/s, W
     for lam in (0.0, 0.01 / scale, 0.05 / scale):
         ck, fk, tk, nk = solve_compiled(p_k, lam)
         ct, ft, tt, nt = solve_reference(p_t, lam)
@@ -139,6 +145,42 @@ def test_diesel_reference_below_heuristic(index, vt642, maintalbahn, optimised_j
     assert np.all(ref.speed_m_s <= maintalbahn.sections[index].max_limit_m_s + 1e-9)
     assert ref.speed_m_s[0] == 0.0 and ref.speed_m_s[-1] == 0.0
     assert np.sum(ref.dt_s) == pytest.approx(ref.time_s, rel=1e-12)
+
+
+# a short subsection with a climb under one limit: the diesel-electric's reference in kg of fuel
+DE_LINE = fastrail.Track(stations_m=[0.0, 3000.0], speed_limits=[(0.0, 3000.0, 80 * KMH)],
+                         gradients=[(800.0, 1800.0, 0.01)], return_journey=False)
+
+
+@pytest.fixture(scope="module")
+def de_journey():
+    return fastrail.optimise(DE, DE_LINE, n_jobs=1)
+
+
+def test_diesel_electric_reference_is_fuel_below_heuristic(de_journey):
+    """The generator set's fuel table costs traction and idling, as in the step kernel (issue 14): the
+    reference is fuel [kg] at the heuristic's time and does not exceed the heuristic's fuel."""
+    heur = de_journey.sections[0]
+    ref = fastrail.optimal_reference(DE, DE_LINE, 0, heur.time_s)
+    assert ref.time_s <= heur.time_s + 1e-9
+    assert ref.fuel_kg > 0.0 and ref.cost == ref.fuel_kg
+    assert ref.energy_j == pytest.approx(ref.fuel_kg * DE.engine.fuel_lhv_j_kg, rel=1e-12)
+    # at least the set's fuel for the auxiliaries alone over the run
+    assert ref.fuel_kg > idle_fuel_rate_kg_s(DE) * ref.time_s
+    tol = 3.0 * abs(ref.refinement_change) + 1e-3  # as for the hydro-mechanic diesel
+    assert ref.fuel_kg <= heur.fuel_kg * (1.0 + tol)
+    # measured: heuristic 3.510 kg, reference 3.447 kg (gap 1.8 %), refinement change -1.9 %
+    assert (heur.fuel_kg - ref.fuel_kg) / ref.fuel_kg < 0.10  # the tractive-effort vehicles' bound
+
+
+def test_diesel_electric_gap_report_in_kg(de_journey):
+    rep = fastrail.optimality_gaps(DE, DE_LINE, de_journey, n_jobs=1, refine=False)
+    (row,) = rep.rows
+    assert rep.unit == "kg"
+    assert row.heuristic == de_journey.sections[0].fuel_kg
+    ref = fastrail.optimal_reference(DE, DE_LINE, 0, row.time_s, refine=False)
+    assert row.reference == ref.fuel_kg
+    assert row.gap == pytest.approx((row.heuristic - ref.fuel_kg) / ref.fuel_kg)
 
 
 def test_gap_report(vt642, maintalbahn, optimised_journey):

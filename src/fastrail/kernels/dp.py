@@ -113,8 +113,9 @@ def traction_envelope(veh, v):
 
 @jit
 def transition_fuel(veh, f_static, ds, a, dt, vm, f_dyn, out, gear):
-    """Fuel [kg] (simple vehicle: energy [J]) of every transition under static force ``f_static``
-    [N]; inf where infeasible. Also the gear (0-based, -1: none / simple vehicle).
+    """Fuel [kg] (simple vehicle on the wire: energy [J]; a generator set's: fuel [kg]) of every
+    transition under static force ``f_static`` [N]; inf where infeasible. Also the gear (0-based, -1:
+    none / simple vehicle).
 
     ``a``, ``dt``, ``vm``, ``f_dyn`` per transition: acceleration, duration, time-mean speed and the
     wheel force less the static part (m_eff a + speed-dependent resistance, averaged over the stage).
@@ -132,8 +133,9 @@ def transition_fuel(veh, f_static, ds, a, dt, vm, f_dyn, out, gear):
     hydro = family_of(veh) >= FAMILY_HYDRO
     amax, bdec = body.accel_max_m_s2, body.brake_decel_m_s2
     idle_rate = 0.0
-    # the diesel tractive-effort vehicle (the diesel-electric's generator-set tables over engine power)
-    genset = has_effort_curve(veh) and drv.supply == SRC_GENSET
+    # fuel from a generator-set table over supply power, as the step kernel: the diesel-electric, and
+    # the diesel tractive-effort vehicle (the same tables over engine power)
+    genset = not hydro and drv.supply == SRC_GENSET
     aux_rate = table(drv.aux_power_w, drv.genset_inv_step_1_w, veh.genset_fuel_kg_s)
     if hydro:
         w_idle = eng.idle_speed_rad_s

@@ -41,6 +41,7 @@ from ..kernels.codes import ACCEL, BRAKE, COAST, CRUISE
 from ..kernels.dp import solve, traction_envelope, transition_fuel
 from ..kernels.pack import pack_vehicle
 from ..vehicles.conventional import SimpleVehicle
+from ..vehicles.electric import DieselElectricVehicle
 from ..vehicles.tractive_effort import TractiveEffortVehicle
 from ..vehicles.hybrid import HybridVehicle
 
@@ -386,6 +387,10 @@ def _lam_scale(vehicle, problem):
         p_max = float(np.max(traction_envelope(veh, v) * v))
         # a diesel's cost is fuel: its fuel rate at that power
         return p_max if vehicle.cost_is_energy else float(vehicle.engine.fuel_rate_kg_s(p_max))
+    if isinstance(vehicle, DieselElectricVehicle):  # its generator set's fuel rate at full wheel power
+        drv, tab = veh.drive, veh.genset_fuel_kg_s
+        p_sup = drv.power_max_w / drv.efficiency + drv.aux_power_w
+        return float(np.interp(p_sup, np.arange(tab.size) / drv.genset_inv_step_1_w, tab))
     return float(veh.body.n_units * veh.engine.fuel_k_kg_j * 300e3)
 
 

@@ -9,6 +9,7 @@ every other number is derived here from the vehicle fields.
 ``tests/test_dp.py`` holds kernel and twin equal on small grids. Use only with small grids.
 """
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -18,11 +19,14 @@ from ..kernels.pack import pack_vehicle
 from ..vehicles.components import GRAVITY_M_S2
 from .twin import UniformTable2
 from ..vehicles.conventional import SimpleVehicle
+from ..vehicles.electric import DieselElectricVehicle
 from ..vehicles.tractive_effort import DieselTractiveEffortVehicle, TractiveEffortVehicle
 
 KERNEL_STEP_S = 1.0  # the step kernel's traction limit lags the speed by up to one step
-# vehicles whose cost is energy: Davis resistance, a traction limit, constant efficiency, regeneration
-ENERGY_VEHICLES = (SimpleVehicle, TractiveEffortVehicle)
+# vehicles of the simple kind: Davis resistance, a traction limit, constant efficiency, regeneration;
+# their cost is energy, but the generator-set vehicles' (GENSET_VEHICLES) fuel from their packed table
+ENERGY_VEHICLES = (SimpleVehicle, TractiveEffortVehicle, DieselElectricVehicle)
+GENSET_VEHICLES = (DieselTractiveEffortVehicle, DieselElectricVehicle)
 
 
 def lookup(x, inv_dx, tab):
@@ -187,26 +191,35 @@ def transition_cost_reference(problem, i, j, k, diesel):
             if isinstance(veh, TractiveEffortVehicle):
                 cap = veh.force_max_n(v_slow)  # the effort curve (numpy.interp)
             else:
-                cap = min(veh.force_max_n, veh.power_max_w / v_slow) if v_slow > 0.0 else veh.force_max_n
+                p_cap = _wheel_power_max_w(veh)
+                cap = min(veh.force_max_n, p_cap / v_slow) if v_slow > 0.0 else veh.force_max_n
             if force > cap * (1.0 + 1e-12):
                 return None
             eff = veh.efficiency
             if isinstance(veh, TractiveEffortVehicle) and veh.efficiency_map is not None:  # its packed map
                 eff = UniformTable2.from_packed(pack_vehicle(veh))(v_mean, force)
-            if isinstance(veh, DieselTractiveEffortVehicle):  # its fuel map at wheel power / eff + aux
+            if isinstance(veh, GENSET_VEHICLES):  # its fuel table at wheel power / eff + aux
                 return _engine_fuel_kg_s(veh, force * v_mean / eff + veh.aux_power_w) * dt, dt
             return force * p.ds / eff, dt
         options = diesel.gear_options(force, v_mean) or diesel.gear_options(force, v_slow)
         return (min(options)[0] * dt, dt) if options else None
     if a < -veh.brake_decel_m_s2:
         return None
-    if isinstance(veh, DieselTractiveEffortVehicle):  # the engine drives the auxiliaries alone
+    if isinstance(veh, GENSET_VEHICLES):  # the engine drives the auxiliaries alone
         return _engine_fuel_kg_s(veh, veh.aux_power_w) * dt, dt
     return (veh.regen_fraction * force * p.ds if simple else diesel.idle_rate() * dt), dt
 
 
+@functools.lru_cache(maxsize=16)
+def _wheel_power_max_w(veh):
+    """The wheel power cap [W]; the diesel-electric's: its motors' or what its generator set gives
+    (cached: the vehicle property scans the full-load curve)."""
+    return veh.wheel_power_max_w if isinstance(veh, DieselElectricVehicle) else veh.power_max_w
+
+
 def _engine_fuel_kg_s(veh, power_w):
-    """The packed fuel table of a diesel tractive-effort vehicle at engine power ``power_w`` [kg/s]."""
+    """The packed fuel table of a diesel tractive-effort vehicle at engine power ``power_w`` (of a
+    diesel-electric: at the generator set's electrical power) [kg/s]."""
     packed = pack_vehicle(veh)
     return lookup(power_w, packed.drive.genset_inv_step_1_w, packed.genset_fuel_kg_s)
 
