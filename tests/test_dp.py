@@ -8,7 +8,7 @@ import pytest
 
 import fastrail
 from conftest import line, simple_vehicle
-from electric_cases import diesel_electric
+from electric_cases import battery_electric, diesel_electric, electric_vehicle
 from fastrail.kernels.codes import BRAKE, CRUISE
 from fastrail.solve.sections import idle_fuel_rate_kg_s
 from fastrail.studies.optimal_reference import DPGrid, build_problem, solve_compiled
@@ -181,6 +181,20 @@ def test_diesel_electric_gap_report_in_kg(de_journey):
     ref = fastrail.optimal_reference(DE, DE_LINE, 0, row.time_s, refine=False)
     assert row.reference == ref.fuel_kg
     assert row.gap == pytest.approx((row.heuristic - ref.fuel_kg) / ref.fuel_kg)
+
+
+@pytest.mark.parametrize("make", [electric_vehicle, battery_electric], ids=["electric", "battery-electric"])
+def test_electric_reference_is_energy_below_heuristic(make):
+    """The wire-fed and battery-electric vehicles cost energy [J]: the time price scales with their
+    power (it once fell through to the diesel's fuel price, 0 for them, and the reference refused a
+    feasible time: "its fastest takes 13416 s")."""
+    vehicle = make()
+    heur = fastrail.optimise(vehicle, DE_LINE, n_jobs=1).sections[0]
+    ref = fastrail.optimal_reference(vehicle, DE_LINE, 0, heur.time_s)
+    assert ref.time_s <= heur.time_s + 1e-9
+    assert ref.energy_j > 0.0
+    tol = 3.0 * abs(ref.refinement_change) + 1e-3  # as for the hydro-mechanic diesel
+    assert ref.energy_j <= heur.energy_j * (1.0 + tol)
 
 
 def test_gap_report(vt642, maintalbahn, optimised_journey):

@@ -387,6 +387,8 @@ def _lam_scale(vehicle, problem):
         p_max = float(np.max(traction_envelope(veh, v) * v))
         # a diesel's cost is fuel: its fuel rate at that power
         return p_max if vehicle.cost_is_energy else float(vehicle.engine.fuel_rate_kg_s(p_max))
+    if vehicle.cost_is_energy:  # electric and battery-electric: energy [J], their power at full traction
+        return float(veh.drive.power_max_w)
     if isinstance(vehicle, DieselElectricVehicle):  # its generator set's fuel rate at full wheel power
         drv, tab = veh.drive, veh.genset_fuel_kg_s
         p_sup = drv.power_max_w / drv.efficiency + drv.aux_power_w
@@ -492,7 +494,7 @@ def optimal_reference(vehicle, track, index, target_time_s, grid=None, refine=Tr
             refined_cost = hull_cost(f2, s2, target)
             change = (refined_cost - cost) / abs(cost) if cost != 0.0 else float("nan")
     speed, force, gear, regime, dt = profile_of(problem, fast.nodes)
-    simple = isinstance(model, (SimpleVehicle, TractiveEffortVehicle)) and model.cost_is_energy
+    simple = model.cost_is_energy  # energy [J]: every electric kind, the simple and tractive-effort vehicles
     nan = float("nan")
     bracket = (fast.time_s, fast.fuel, fast.lam) + ((slow.time_s, slow.fuel, slow.lam) if slow else (nan, nan, nan))
     return OptimalReference(
@@ -610,7 +612,7 @@ def optimality_gaps(vehicle, track, journey, n_jobs=2, grid=None, refine=True, i
     vehicle, track = as_vehicle(vehicle), as_track(track)
     grid = _grid(grid)
     n_jobs = check_n_jobs(n_jobs)
-    simple = isinstance(vehicle, (SimpleVehicle, TractiveEffortVehicle)) and vehicle.cost_is_energy
+    simple = vehicle.cost_is_energy
     by_index = {s.index: s for s in journey.sections}
     wanted = sorted(by_index) if indices is None else [val.integer("indices[]", i, 0, len(track.sections) - 1)
                                                        for i in indices]
