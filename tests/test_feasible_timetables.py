@@ -228,10 +228,11 @@ def test_an_all_electric_brake_is_judged_at_the_line_speed():
 
 def test_a_hybrid_balances_on_a_long_descent_and_carries_a_climb():
     """Down a long descent even pure M/G drive (x = 1) charges: x in (1, 2] recuperates less. Up a long
-    climb even x = -1 drains: the deficit is carried and recovered on the way back. (4 %: since the
-    FBS calibration's lower auxiliary load the engine has the spare power to balance 3.5 %.)"""
+    climb even x = -1 drains: the deficit is carried and recovered on the way back. (5 %: since
+    issue 13 -- C2 open when the M/G idles, the engine point at the mean speed -- the engine has the
+    spare power to balance 4.5 %; measured SOC 0.70 -> 0.61 up 5 %.)"""
     track = fastrail.Track(stations_m=[0, 8000], speed_limits=[(0, 8000, 100 * KMH)],
-                           gradients=[(500, 7500, 0.04)], return_journey=True)
+                           gradients=[(500, 7500, 0.05)], return_journey=True)
     opt = fastrail.optimise(HYBRID, track, reserve=0.1, n_jobs=1)
     up, down = opt.sections
     assert opt.settings["soc_deficits"] and opt.settings["soc_deficits"][0][0] == 0
