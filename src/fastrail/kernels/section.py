@@ -307,6 +307,7 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
                 departed = True
             c_j = -1
             c_d = 0.0
+            trac_due = False
             if eco and coasting_in:
                 # the lowest coasting curve ahead (solutions of one ODE never cross), along its chord;
                 # off every one (its drop reached) the run cruises on -- decided before the traction
@@ -348,27 +349,7 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
                 # the converter drives below the lock-up speed; a phase that reaches it ends there
                 # (EV_LOCKUP), so that every phase's operating point lies in one state
                 conv = gear == 0 and v < v_lock and not locked_up
-                # the engine's operating point is booked at each phase's mean speed (below), so the
-                # force must be one the engine holds there: the lower of the full-load forces at the
-                # phase start and at its farthest mean speed v + a0 tau_rem / 2 (a0 from the first);
-                # the full-load force is concave in speed, so it holds at every speed between
-                f_max = body.adhesion_force_max_n
-                v_ev = v
-                for _ev in range(2):
-                    if _ev == 1:
-                        v_ev = max(0.0, v + 0.5 * min(amax, (f_max - f_res - f_grad) * inv_meff) * tau_rem)
-                    w_t = kw[gear] * v_ev
-                    if conv:
-                        # converter: max turbine torque with the engine on its full-load curve
-                        t_in = table(w_t, ct_inv, ct_t)
-                    else:
-                        w_e = max(w_t, w_idle)
-                        t_in = clamp_input_torque(table(w_e, tq_inv, av_t), w_e, eng.max_speed_rad_s, tr.input_torque_max_nm)
-                    f_max = min(f_max, body.n_units * t_in * kf[gear])
-                a_trac = (f_max - f_res - f_grad) * inv_meff
-                if v <= 0.0 and regime == ACCEL and a_trac <= 0.0:
-                    stalled = True
-                    break
+                trac_due = True  # the force itself once the braking decisions below are made
             elif f_max < 0.0 and (regime != COAST or crawl):
                 if effort_on:
                     f_max = traction_force_max(drv, effort, v0)
@@ -421,6 +402,46 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
                 final_crawl = j_act == n_tgt - 1 and tgt_x[j_act] - s < 1e-3
                 if j_act < 0 or (d_act < b * (1.0 - 1e-6) and not final_crawl):
                     regime = CRUISE if s <= s_cr else COAST
+            # the traction limit of a hydro-mechanic phase, where it can decide the acceleration; on a
+            # braking curve whose deceleration the brake alone gives (net force <= 0) it cannot
+            # bind (f_max >= 0), and a coast off the crawl needs none
+            if trac_due and regime == BRAKE and (f_res + f_grad) * inv_meff <= d_act:
+                trac_due = False
+                a_trac = -d_act
+            elif trac_due and not (regime == COAST and not crawl):
+                trac_due = False
+                # the engine's operating point is booked at each phase's mean speed (below), so the
+                # force must be one the engine holds there: the lower of the full-load forces at the
+                # phase start and at its farthest mean speed v + a0 tau_rem / 2, a0 the phase's
+                # acceleration at the first force (a cruise or an acceleration to the cap asks for
+                # no more than reaches the cap); the full-load force is concave in speed, so it holds
+                # at every speed between. A phase holding its speed needs no second look-up.
+                f_max = body.adhesion_force_max_n
+                v_ev = v
+                for _ev in range(2):
+                    if _ev == 1:
+                        a_far = min(amax, (f_max - f_res - f_grad) * inv_meff)
+                        if regime == ACCEL or regime == CRUISE:
+                            a_to = vcap - v if tau_rem == 1.0 else (vcap - v) / tau_rem
+                            if regime == ACCEL:
+                                a_far = min(a_far, a_to)
+                            else:
+                                a_far = min(a_far, max(-amax, min(amax, a_to)))
+                        v_ev = max(0.0, v + 0.5 * a_far * tau_rem)
+                        if v_ev == v:
+                            break
+                    w_t = kw[gear] * v_ev
+                    if conv:
+                        # converter: max turbine torque with the engine on its full-load curve
+                        t_in = table(w_t, ct_inv, ct_t)
+                    else:
+                        w_e = max(w_t, w_idle)
+                        t_in = clamp_input_torque(table(w_e, tq_inv, av_t), w_e, eng.max_speed_rad_s, tr.input_torque_max_nm)
+                    f_max = min(f_max, body.n_units * t_in * kf[gear])
+                a_trac = (f_max - f_res - f_grad) * inv_meff
+                if v <= 0.0 and regime == ACCEL and a_trac <= 0.0:
+                    stalled = True
+                    break
             a_cap = vcap - v if tau_rem == 1.0 else (vcap - v) / tau_rem
             if regime == ACCEL:
                 a = min(amax, a_trac, a_cap)

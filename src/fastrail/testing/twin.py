@@ -468,7 +468,8 @@ class DieselPowertrain:
     def phase_traction_force_n(self, gear, converter, v_phase_start_m_s, time_left_s, acceleration_of):
         """The traction limit of a phase: the lower of the full-load forces at the phase-start speed and
         at the farthest mean speed the phase can reach, v + a0 tau / 2 with a0 = ``acceleration_of``
-        the first (the comfort limit included), in the phase's converter state.
+        the first (the phase's acceleration at that force: comfort limit and speed cap included), in
+        the phase's converter state.
 
         The engine's operating point is taken at the phase's mean speed (:meth:`drive_shaft_point`);
         the full-load force is concave in speed, so the engine holds this force at every mean speed
@@ -1528,6 +1529,23 @@ class Run:
         net = traction_force_n - self.resistance_n - self.gradient_force_n
         return min(self.train.accel_max_m_s2, self.train.acceleration_m_s2(net))
 
+    def stalled(self):
+        """Standing, and the uphill is too steep to move off."""
+        return self.v_m_s <= 0.0 and self.regime == ACCEL and self.a_traction_m_s2 <= 0.0
+
+    def predicted_acceleration(self, traction_force_n, v_cap, time_left_s):
+        """The acceleration a phase would take with this traction force: an acceleration or a
+        cruise asks for no more than reaches the speed cap (:meth:`phase_acceleration`); a braking
+        or crawling phase is bounded by the force alone (its regime may still change)."""
+        a = self.limited_acceleration(traction_force_n)
+        a_max = self.train.accel_max_m_s2
+        a_to_cap = (v_cap - self.v_m_s) / time_left_s
+        if self.regime == ACCEL:
+            return min(a, a_to_cap)
+        if self.regime == CRUISE:
+            return min(a, max(-a_max, min(a_max, a_to_cap)))
+        return a
+
     def speed_cap_m_s(self):
         """The planner's speed: v_d, or the limit where it is lower."""
         return min(self.v_desired_m_s, self.line.limit_m_s(self.s_m))
@@ -1767,17 +1785,13 @@ class Run:
                     self.regime = self.cruise_or_coast()
             self.crawl = self.crawling(tally.time_left_s)
             if self.regime != COAST or self.crawl:
-                renew = self.f_max_n is None or self.powertrain.limit_per_phase
                 if self.f_max_n is None:
                     self.close_clutch()
+                    if not self.powertrain.limit_per_phase and self.stalled():
+                        tally.stalled = True  # standing, and the uphill is too steep to move off
+                        break
                 if self.powertrain.limit_per_phase:
                     self.converter = self.powertrain.converter_drives(self.gear, self.v_m_s, self.locked_up)
-                    self.f_max_n = self.powertrain.phase_traction_force_n(
-                        self.gear, self.converter, self.v_m_s, tally.time_left_s, self.limited_acceleration)
-                    self.set_step_forces()
-                if renew and self.v_m_s <= 0.0 and self.regime == ACCEL and self.a_traction_m_s2 <= 0.0:
-                    tally.stalled = True  # standing, and the uphill is too steep to move off
-                    break
             target_j, brake_decel = coast_j, coast_decel
             if self.regime == BRAKE and self.s_m >= self.length_m:
                 tally.arrived = True  # rounding put the last crawl a hair past the station
@@ -1797,6 +1811,15 @@ class Run:
                                and self.line.target_x[target_j] - self.s_m < FINAL_CRAWL_M)
                 if target_j < 0 or not (self.on_braking_curve(brake_decel) or final_crawl):
                     self.regime = self.cruise_or_coast()
+            if self.powertrain.limit_per_phase and (self.regime != COAST or self.crawl):
+                # after the braking decisions: the phase's own regime bounds its farthest mean speed
+                self.f_max_n = self.powertrain.phase_traction_force_n(
+                    self.gear, self.converter, self.v_m_s, tally.time_left_s,
+                    lambda force_n: self.predicted_acceleration(force_n, v_cap, tally.time_left_s))
+                self.set_step_forces()
+                if self.stalled():
+                    tally.stalled = True
+                    break
             a, rolling_freely = self.phase_acceleration(v_cap, tally.time_left_s, brake_decel)
             tau, event, x_piece = self.earliest_event(a, tally.time_left_s, target_j, brake_decel)
 
