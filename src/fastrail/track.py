@@ -172,6 +172,8 @@ class Track:
             raise FastrailError(f"return_journey must be true or false, got {self.return_journey!r}")
         self._check_run_through()
         object.__setattr__(self, "_sections", self._build_sections())
+        # asked on every library call (solve.inputs.on_line): computed once, the track is frozen
+        object.__setattr__(self, "_max_limit_m_s", max(sec.max_limit_m_s for sec in self._sections))
         for sec in self._sections:
             lim0, lim1 = float(sec.limit_v_m_s[0]), float(sec.limit_v_m_s[-1])
             if self.v_start_m_s > lim0 + 1e-9:
@@ -207,6 +209,11 @@ class Track:
     def sections(self):
         """The journey's subsections in journey order (forth, then back)."""
         return self._sections
+
+    @property
+    def max_limit_m_s(self):
+        """The highest speed limit of the journey [m/s]."""
+        return self._max_limit_m_s
 
     @property
     def journey_length_m(self):

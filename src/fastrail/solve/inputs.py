@@ -168,8 +168,7 @@ def check_x_q(vehicle, x, q):
 def on_line(vehicle, track):
     """The vehicle as it runs on ``track`` (:meth:`VehicleKind.on_line` at the line's highest limit:
     an all-electric brake is judged at the speeds it will run, not at the vehicle's top speed)."""
-    top = max(sec.max_limit_m_s for sec in track.sections)
-    return vehicle.on_line(top)
+    return vehicle.on_line(track.max_limit_m_s)
 
 
 def validate_journey(vehicle, track):

@@ -23,7 +23,8 @@ from ..kernels.codes import (
 from ..kernels.pack import max_steps_for, pack_limits, pack_vehicle
 from ..kernels.pack_braking import packed_section
 from ..kernels.search import optimise_braking, optimise_section_fallback, optimise_section_paper
-from ..kernels.section import NO_COAST, run, simulate
+from ..kernels.entry import simulate_call
+from ..kernels.section import NO_COAST, run
 from ..results import SectionResult, Trajectory
 from ..vehicles import electric as el
 from ..vehicles.tractive_effort import DieselTractiveEffortVehicle
@@ -78,7 +79,7 @@ def _record_buffer(n):
 def record_run(veh, psec, section, p_va, s_cr, q, x, soc0, electric=False, battery=False):
     n = max_steps_for(section)
     rec = _record_buffer(n)
-    r = simulate(veh, psec, section.length_m, p_va, s_cr, q, x, soc0, n, rec)
+    r = simulate_call(veh, psec, section.length_m, p_va, s_cr, q, x, soc0, n, rec)
     try:
         if r.status != OK:
             simulation_failed(section, r.status, f"the run at p_va={p_va:g}, s_cr={min(s_cr, section.length_m):g} m")
