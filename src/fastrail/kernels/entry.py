@@ -40,16 +40,20 @@ def _entry_point(veh, sec):
         sig = (numba.typeof(veh, Purpose.argument), numba.typeof(sec, Purpose.argument)) + _SCALARS + (_REC,)
         compiled = simulate.overloads.get(sig)
         if compiled is None:
-            return None  # not compiled yet: the normal dispatch compiles it, the next call finds it
+            return None  # not compiled yet: the normal dispatch below compiles it, the next call finds it
         entry[2] = compiled.entry_point
     return entry[2]
 
 
 def simulate_call(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
-    """``kernels.section.simulate`` with the same arguments and result, typed once per record pair."""
+    """``kernels.section.simulate`` with the same arguments and result, typed once per record pair.
+
+    The scalars are converted on both paths, so the normal dispatch compiles the one signature the
+    entry point is looked up by (an integer s_cr would otherwise compile another and leave the
+    look-up failing, and typing again, on every call)."""
+    args = (float(length), float(p_va), float(s_cr), float(q), float(x), float(soc0), int(max_steps))
     if isinstance(rec, np.ndarray) and rec.dtype == np.float64 and rec.ndim == 2 and rec.flags.c_contiguous:
         call = _entry_point(veh, sec)
         if call is not None:
-            return call(veh, sec, float(length), float(p_va), float(s_cr), float(q), float(x), float(soc0),
-                        int(max_steps), rec)
-    return simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec)
+            return call(veh, sec, *args, rec)
+    return simulate(veh, sec, *args, rec)
