@@ -82,7 +82,8 @@ print(json.dumps({"import_s": t1 - t0, "table_i_s": t2 - t1, "other_families_s":
 """.replace("SIMPLE", _SIMPLE)
 
 
-def _run(tree, code, env_extra=None):
+def run_in_checkout(tree, code, env_extra=None):
+    """Run ``code`` in a fresh process on checkout ``tree``'s sources; its last stdout line as JSON."""
     env = dict(os.environ)
     env["PYTHONPATH"] = str(Path(tree) / "src")
     env.update(env_extra or {})
@@ -91,11 +92,20 @@ def _run(tree, code, env_extra=None):
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
+def checkout_parser(doc):
+    """The argument parser of a side-by-side bench: ``--ref`` (the other checkout), ``--new``, ``--json``."""
+    ap = argparse.ArgumentParser(description=doc.splitlines()[0])
+    ap.add_argument("--ref", required=True, help="the other checkout (its src/ is put on PYTHONPATH)")
+    ap.add_argument("--new", default=str(HERE), help="this checkout (default: the one holding this script)")
+    ap.add_argument("--json", help="also write the figures to this JSON file")
+    return ap
+
+
 def _cold(tree):
     """(cold figures, warm figures): a fresh empty cache, then a second process on it."""
     with tempfile.TemporaryDirectory() as cache:
-        cold = _run(tree, _COLD, {"NUMBA_CACHE_DIR": cache})
-        warm = _run(tree, _COLD, {"NUMBA_CACHE_DIR": cache})
+        cold = run_in_checkout(tree, _COLD, {"NUMBA_CACHE_DIR": cache})
+        warm = run_in_checkout(tree, _COLD, {"NUMBA_CACHE_DIR": cache})
     return cold, warm
 
 
@@ -108,20 +118,17 @@ def _summary(pairs, key):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--ref", required=True, help="the other checkout (its src/ is put on PYTHONPATH)")
-    ap.add_argument("--new", default=str(HERE), help="this checkout (default: the one holding this script)")
+    ap = checkout_parser(__doc__)
     ap.add_argument("--pairs", type=int, default=5, help="A B pairs per figure (default 5)")
     ap.add_argument("--repeat", type=int, default=5, help="timed rounds per step-cost process (default 5)")
     ap.add_argument("--no-compile", action="store_true", help="skip the cold compile figures")
-    ap.add_argument("--json", help="also write the figures to this JSON file")
     args = ap.parse_args(argv)
     res = {"ref": args.ref, "new": args.new, "pairs": args.pairs}
     steps = _STEPS.replace("REPEAT", str(args.repeat)).replace("SIMPLE", _SIMPLE)
     step_pairs = []
     for i in range(args.pairs):
-        a = _run(args.ref, steps.replace("BENCH_DIR", repr(str(Path(args.ref) / "bench"))))
-        b = _run(args.new, steps.replace("BENCH_DIR", repr(str(Path(args.new) / "bench"))))
+        a = run_in_checkout(args.ref, steps.replace("BENCH_DIR", repr(str(Path(args.ref) / "bench"))))
+        b = run_in_checkout(args.new, steps.replace("BENCH_DIR", repr(str(Path(args.new) / "bench"))))
         step_pairs.append((a, b))
         print(f"  pair {i + 1}: ns/step ref {a} new {b}", flush=True)
     for fam in ("diesel", "hybrid", "simple"):

@@ -4,7 +4,8 @@ Numba compiles one version of every kernel per argument type, and each family ha
 class (``kernels.params``: :class:`SimpleParams`, :class:`DieselParams`, :class:`HybridParams`).
 :func:`family_of` maps the class to a constant, folded at compile time inside the kernels, so each
 family's step loop carries no code of the others; :func:`has_effort_curve` does the same for the
-simple family's record with an effort curve.
+simple family's record with an effort curve. :func:`timing_record` gives the record a search that
+needs only a run's time (and trajectory) can simulate with instead.
 """
 
 from numba.extending import overload
@@ -43,3 +44,22 @@ def _has_effort_curve_compiled(params):
     if cls in _FAMILY:
         flag = cls is SimpleEffortParams
         return lambda params: flag
+
+
+def timing_record(params):
+    """The record whose runs have this record's trajectories, times and steps, bit for bit, at the
+    least cost per step: a parallel hybrid's as a diesel record (:class:`DieselParams` with the same
+    fields; the hybrid's trajectory never depends on its M/G, battery or x: ``kernels.section``),
+    every other record itself. Its costs are not this record's: only for searches that need times."""
+    if type(params) is HybridParams:
+        return DieselParams(*params)
+    return params
+
+
+@overload(timing_record, inline="always")
+def _timing_record_compiled(params):
+    cls = getattr(params, "instance_class", None)
+    if cls is HybridParams:
+        return lambda params: DieselParams(*params)
+    if cls in _FAMILY:
+        return lambda params: params

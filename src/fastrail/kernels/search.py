@@ -12,11 +12,20 @@ They never raise: each returns a named record (``kernels.params``: ``CruiseEnd``
 ``fastrail.kernels.codes`` that the Python layer turns into a message. Tolerances and caps come in one
 :class:`~fastrail.kernels.params.SearchLimits` record (``fastrail.kernels.pack.pack_limits``). Keeping the nested searches in compiled code avoids ~10^3 Python calls per
 subsection.
+
+The bisections on s_cr reuse work: every run of one bisection has a cruise end at or above the
+bracket's slow end, and up to the step in which that end first decided anything the runs are the
+same, so each goes on from the state the run at the slow end saved there
+(``kernels.section.simulate_from``) instead of from departure -- bit for bit the same times and
+costs, the acceleration and the cruise up to the slow end not simulated again.
 """
 
 import math
 
+import numpy as np
+
 from ._jit import jit, jit_inline
+from .families import timing_record
 from .codes import (
     OK,
     SEARCH_EARLY,
@@ -30,7 +39,7 @@ from .codes import (
     SEARCH_TIME_JUMP,
 )
 from .params import Balance, BrakingResult, CruiseEnd, Crossing, Evaluation, PRange, SearchLimits, SearchResult
-from .section import run
+from .section import STATE_SIZE, run, run_from
 
 INV_PHI = (math.sqrt(5.0) - 1.0) / 2.0
 X_MAX = 2.0  # x in (1, 2]: drive as at x = 1, recuperate the share 2 - x (kernels.section.simulate)
@@ -54,7 +63,11 @@ def solve_cruise_end(veh, sec, length, p_va, q, target_t, lim, x=0.0, soc0=0.5):
         return CruiseEnd(SEARCH_INFEASIBLE, length, r.time_s, r.cost, 1)
     if r.time_s >= target_t - t_tol:
         return CruiseEnd(SEARCH_OK, length, r.time_s, r.cost, 1)
-    r = run(veh, sec, length, p_va, 0.0, q, x, soc0, max_steps)
+    # every run below has a cruise end >= lo: it goes on from the state where the run at lo first
+    # depended on its cruise end (the shared prefix: the acceleration, then the cruise up to lo)
+    at_lo = np.zeros((1, STATE_SIZE))  # zeros: no state yet
+    trial = np.zeros((1, STATE_SIZE))
+    r = run_from(veh, sec, length, p_va, 0.0, q, x, soc0, max_steps, trial, at_lo)
     if r.status != OK:
         return CruiseEnd(SEARCH_SIM_FAILED, 0.0, r.time_s, r.cost, 2)
     if r.time_s < target_t - t_tol:
@@ -65,7 +78,7 @@ def solve_cruise_end(veh, sec, length, p_va, q, target_t, lim, x=0.0, soc0=0.5):
     n = 2
     for _ in range(lim.max_iter):
         mid = 0.5 * (lo + hi)
-        r = run(veh, sec, length, p_va, mid, q, x, soc0, max_steps)
+        r = run_from(veh, sec, length, p_va, mid, q, x, soc0, max_steps, at_lo, trial)
         n += 1
         if r.status != OK:
             return CruiseEnd(SEARCH_SIM_FAILED, mid, r.time_s, r.cost, n)
@@ -75,6 +88,7 @@ def solve_cruise_end(veh, sec, length, p_va, q, target_t, lim, x=0.0, soc0=0.5):
             break
         if r.time_s > target_t:
             lo = mid
+            at_lo, trial = trial, at_lo
         else:
             hi = mid
         if hi - lo <= lim.s_cr_tol_m:
@@ -132,6 +146,7 @@ def feasible_p_range(veh, sec, length, q, target_t, lim):
     coasting right after the acceleration is not already too early. Returns a ``PRange``.
     """
     max_steps, p_floor, p_ceil = lim.max_steps, lim.p_floor, lim.p_ceil
+    veh = timing_record(veh)  # times only: a hybrid's runs as the diesel's, at its cost per step
     st, t_ceil = _no_coast_time(veh, sec, length, p_ceil, q, max_steps)
     if st != OK:
         return PRange(SEARCH_SIM_FAILED, p_ceil, p_ceil, 1)
@@ -249,7 +264,11 @@ def fuel_at(veh, sec, length, p_va, q, target_t, soc0, balance, lim, soc_goal=-1
     """Fuel with s_cr solved for the target time and, for a hybrid (``balance``), x for the SOC
     balance; cost inf where either cannot be met. Returns an ``Evaluation``; without ``balance``
     x = 0 and (soc_end, recuperated) = (soc0, 0)."""
-    ce = solve_cruise_end(veh, sec, length, p_va, q, target_t, lim, 0.0, soc0)
+    if balance:
+        # the time alone decides s_cr, and the cost comes from balance_soc: a hybrid's runs as the diesel's
+        ce = solve_cruise_end(timing_record(veh), sec, length, p_va, q, target_t, lim, 0.0, soc0)
+    else:
+        ce = solve_cruise_end(veh, sec, length, p_va, q, target_t, lim, 0.0, soc0)
     if ce.status != SEARCH_OK:
         return Evaluation(math.inf, ce.s_cr_m, 0.0, ce.time_s, soc0, 0.0, ce.simulations)
     if not balance:
@@ -402,17 +421,20 @@ def _s_bound(veh, sec, length, p, q, target_t, lim, slow_low):
     fast. Returns (status, s, simulations)."""
     tol = max(lim.s_cr_tol_m, lim.p_tol * length)
     lo, hi = 0.0, length  # lo: slow side, hi: fast side (time falls as s_cr grows)
+    at_lo = np.zeros((1, STATE_SIZE))  # the shared prefix, as in solve_cruise_end
+    trial = np.zeros((1, STATE_SIZE))
     n = 0
     for _ in range(lim.max_iter):
         if hi - lo <= tol:
             break
         mid = 0.5 * (lo + hi)
-        r = run(veh, sec, length, p, mid, q, 0.0, 0.5, lim.max_steps)
+        r = run_from(veh, sec, length, p, mid, q, 0.0, 0.5, lim.max_steps, at_lo, trial)
         n += 1
         if r.status != OK:
             return SEARCH_SIM_FAILED, mid, n
         if r.time_s > target_t:
             lo = mid
+            at_lo, trial = trial, at_lo
         else:
             hi = mid
     return SEARCH_OK, (hi if slow_low else lo), n
@@ -591,16 +613,17 @@ def optimise_braking(veh, sec, length, target_t, soc0, lim, soc_goal=-1.0):
     Returns a ``BrakingResult``.
     """
     max_steps, q_tol = lim.max_steps, lim.q_tol
+    tveh = timing_record(veh)  # the q bisection needs times only
     inner = SearchLimits(max_steps, lim.p_floor, 1.0, lim.p_tol, q_tol, lim.t_tol, lim.s_cr_tol_m, lim.x_tol,
                          lim.soc_tol, lim.max_iter)
     # gentlest feasible braking: the fastest run (p_va = 1, no coasting) must still make the time
     lo, hi = lim.p_floor, 1.0
     n = 0
-    st, t_hi = _no_coast_time(veh, sec, length, 1.0, hi, max_steps)
+    st, t_hi = _no_coast_time(tveh, sec, length, 1.0, hi, max_steps)
     n += 1
     if st != OK or t_hi > target_t:
         return BrakingResult(SEARCH_INFEASIBLE, 1.0, 1.0, length, 0.0, t_hi, math.inf, soc0, 0.0, n)
-    st, t_lo = _no_coast_time(veh, sec, length, 1.0, lo, max_steps)
+    st, t_lo = _no_coast_time(tveh, sec, length, 1.0, lo, max_steps)
     n += 1
     if st == OK and t_lo <= target_t:
         hi = lo
@@ -608,7 +631,7 @@ def optimise_braking(veh, sec, length, target_t, soc0, lim, soc_goal=-1.0):
         if hi - lo <= q_tol:
             break
         mid = 0.5 * (lo + hi)
-        st, t = _no_coast_time(veh, sec, length, 1.0, mid, max_steps)
+        st, t = _no_coast_time(tveh, sec, length, 1.0, mid, max_steps)
         n += 1
         if st == OK and t <= target_t:
             hi = mid

@@ -24,6 +24,11 @@ Structure of a step (paper Fig. 2 with the planner of Sec. II-B):
 Braking curves: for every speed-limit drop ahead and for the stop, v^2 = v_b^2 + 2 b (x_b - s); the
 planner brakes along the lowest of them at b = q * braking deceleration, so the limit is never
 exceeded and the train stops at the station.
+
+Restarts (``simulate_from``): a run saves its state at the start of the first step in which its
+cruise end s_cr decides anything; up to there every run with a larger s_cr is the same run, so the
+bisections on s_cr (``kernels.search``) go on from that state. Its plain-Python twin is the run
+from departure: the tests hold the two equal bit for bit (tests/test_restart.py).
 """
 
 import math
@@ -98,6 +103,40 @@ EPS_V = 1e-9  # [m/s]
 V_COAST_MIN = 1.0  # [m/s] a coasting train holds this crawl speed with traction instead of stalling
 NO_COAST = 1e300  # s_cr meaning "never coast"
 
+# The state a run carries from one step to the next, saved by ``simulate_from`` at the start of the
+# first step in which the cruise end s_cr decides anything (a prefix every later s_cr shares), with
+# the run's other inputs, so that a restart from it is checked to be one of the same run
+ST_VALID = 0  # 1.0 once filled
+ST_LENGTH = 1
+ST_P_VA = 2
+ST_S_CR = 3  # the s_cr of the run that saved it: valid for every s_cr >= this
+ST_Q = 4
+ST_X = 5
+ST_SOC0 = 6
+ST_MAX_STEPS = 7
+ST_S = 8
+ST_V = 9
+ST_T = 10
+ST_LOAD = 11
+ST_COST = 12
+ST_W_TRAC = 13
+ST_W_BRAKE = 14
+ST_COS_G = 15
+ST_F_GRAD = 16
+ST_SOC = 17
+ST_E_REC = 18
+ST_REGIME = 19
+ST_GEAR = 20
+ST_I_LIM = 21
+ST_I_GRD = 22
+ST_I_TGT = 23
+ST_K = 24
+ST_DEPARTED = 25
+ST_ENGAGED = 26
+ST_CONV = 27
+ST_COASTING_IN = 28
+STATE_SIZE = 29
+
 EV_NONE = 0
 EV_SCR = 1  # cruise end reached -> coast
 EV_CURVE = 2  # braking curve reached -> brake
@@ -142,20 +181,19 @@ def _curve_crossing(s, v, a, b, xj, vj, tau_max):
 
 
 @jit
-def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
-    """Simulate one subsection.
+def simulate_from(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec, start, keep):
+    """:func:`simulate`, restarted from a saved state and saving one.
 
-    Parameters: ``veh`` the vehicle record (``kernels.params``: ``SimpleParams``, ``DieselParams`` or
-    ``HybridParams``) and ``sec`` the section tuple of ``fastrail.kernels.pack``; ``length`` [m];
-    ``p_va`` desired-speed fraction; ``s_cr`` cruise end [m] (``NO_COAST`` never coasts); ``q``
-    braking-force factor; ``x`` boosting factor of eq. (9) in [-1, 2] and ``soc0`` the starting
-    state of charge (hybrid and battery-electric only; ignored otherwise) -- x in (1, 2] is a hybrid
-    that drives as at x = 1 and recuperates only the share 2 - x of what it could (the friction
-    brake takes the rest: the SOC balance on a long descent); ``rec`` a (NREC, n) array filled
-    per step when n > 0.
-
-    Returns a :class:`~fastrail.kernels.params.RunTotals` (its ``cost``: fuel [kg] or energy [J] by
-    family, see ``kernels.params``).
+    ``start``: a state (a (1, ``STATE_SIZE``) array, ``ST_*``; 2-D like ``rec``, so that
+    ``simulate`` passes ``rec`` here and no array is allocated per call) that a run of the same subsection with the
+    same ``length``, ``p_va``, ``q``, ``x``, ``soc0`` and ``max_steps`` and a cruise end <= ``s_cr``
+    saved; the run goes on from it, with the totals it had there. Any other ``start`` (an empty
+    array, another run's state, a record to fill) is ignored: the run starts at departure. The
+    result is the same, bit for bit, either way: up to that state no test of s_cr came out otherwise
+    than it would have for any larger s_cr.
+    ``keep``: if of that shape, filled with this run's state at the start of the
+    first step in which s_cr decided anything (or of its last step): the ``start`` of every later
+    run with a cruise end >= ``s_cr``. ``keep`` may be ``start`` itself.
     """
     # the family is the record's class (kernels.families), a compile-time constant: each family
     # gets its own compiled loop with the other families' branches folded away
@@ -247,7 +285,33 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
     k = 0
     cos_g = 1.0 / math.sqrt(1.0 + grd_g[0] * grd_g[0])
     f_grad = body.mass_kg * body.gravity_m_s2 * grd_g[0] * cos_g
+    # a restart (the searches' shared prefix): only from a state of this very run, never into a record
+    if (n_rec == 0 and start.shape[0] == 1 and start.shape[1] == STATE_SIZE and start[0, ST_VALID] == 1.0 and start[0, ST_LENGTH] == length
+            and start[0, ST_P_VA] == p_va and start[0, ST_S_CR] <= s_cr and start[0, ST_Q] == q and start[0, ST_X] == x
+            and start[0, ST_SOC0] == soc0 and start[0, ST_MAX_STEPS] == max_steps):
+        s, v, t = start[0, ST_S], start[0, ST_V], start[0, ST_T]
+        load, cost, w_trac, w_brake = start[0, ST_LOAD], start[0, ST_COST], start[0, ST_W_TRAC], start[0, ST_W_BRAKE]
+        cos_g, f_grad, soc, e_rec = start[0, ST_COS_G], start[0, ST_F_GRAD], start[0, ST_SOC], start[0, ST_E_REC]
+        regime, gear = int(start[0, ST_REGIME]), int(start[0, ST_GEAR])
+        i_lim, i_grd, i_tgt, k = int(start[0, ST_I_LIM]), int(start[0, ST_I_GRD]), int(start[0, ST_I_TGT]), int(start[0, ST_K])
+        departed, engaged = start[0, ST_DEPARTED] == 1.0, start[0, ST_ENGAGED] == 1.0
+        conv, coasting_in = start[0, ST_CONV] == 1.0, start[0, ST_COASTING_IN] == 1.0
+    keeping = keep.shape[0] == 1 and keep.shape[1] == STATE_SIZE
+    # s_cr has decided something in this run (a test of it came out otherwise than for any larger
+    # s_cr): from this step on the run is its own, and ``keep`` holds the state where it began
+    decided = False
     while k < max_steps:
+        if keeping and not decided:
+            keep[0, ST_VALID] = 1.0
+            keep[0, ST_LENGTH], keep[0, ST_P_VA], keep[0, ST_S_CR], keep[0, ST_Q] = length, p_va, s_cr, q
+            keep[0, ST_X], keep[0, ST_SOC0], keep[0, ST_MAX_STEPS] = x, soc0, max_steps
+            keep[0, ST_S], keep[0, ST_V], keep[0, ST_T] = s, v, t
+            keep[0, ST_LOAD], keep[0, ST_COST], keep[0, ST_W_TRAC], keep[0, ST_W_BRAKE] = load, cost, w_trac, w_brake
+            keep[0, ST_COS_G], keep[0, ST_F_GRAD], keep[0, ST_SOC], keep[0, ST_E_REC] = cos_g, f_grad, soc, e_rec
+            keep[0, ST_REGIME], keep[0, ST_GEAR] = regime, gear
+            keep[0, ST_I_LIM], keep[0, ST_I_GRD], keep[0, ST_I_TGT], keep[0, ST_K] = i_lim, i_grd, i_tgt, k
+            keep[0, ST_DEPARTED], keep[0, ST_ENGAGED] = 1.0 if departed else 0.0, 1.0 if engaged else 0.0
+            keep[0, ST_CONV], keep[0, ST_COASTING_IN] = 1.0 if conv else 0.0, 1.0 if coasting_in else 0.0
         if i_grd + 1 < n_grd and grd_x[i_grd + 1] <= s + EPS_X:
             while i_grd + 1 < n_grd and grd_x[i_grd + 1] <= s + EPS_X:
                 i_grd += 1
@@ -262,11 +326,13 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
             # one step there would make time jump where s_cr crosses the point v_d is reached
             if s > s_cr and (departed or v >= vcap - EPS_V):
                 regime = COAST
+                decided = True
             elif v >= vcap - EPS_V:
                 regime = CRUISE
         elif regime == CRUISE:
             if s > s_cr:
                 regime = COAST
+                decided = True
             elif v < vcap - EPS_V:
                 regime = ACCEL
         # 2.-3. forces held over the step; gear and traction limit when first needed (not while
@@ -330,6 +396,7 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
                     coasting_in = False
                     c_j = -1
                     regime = CRUISE if s <= s_cr else COAST
+                    decided = decided or s > s_cr
             # a coast that would fall below the crawl speed holds it with traction instead (continuous
             # in s_cr, and the train never stalls short of the station)
             crawl = False
@@ -387,6 +454,7 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
                         d_act = (v * v - vt2) / (2.0 * (tgt_x[j_act] - s))
                 if j_act < 0 or not (on_curve or final_crawl):
                     regime = CRUISE if s <= s_cr else COAST
+                    decided = decided or s > s_cr
             elif regime == BRAKE:
                 for j in range(i_tgt, n_tgt):
                     dx = tgt_x[j] - s
@@ -402,6 +470,7 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
                 final_crawl = j_act == n_tgt - 1 and tgt_x[j_act] - s < 1e-3
                 if j_act < 0 or (d_act < b * (1.0 - 1e-6) and not final_crawl):
                     regime = CRUISE if s <= s_cr else COAST
+                    decided = decided or s > s_cr
             # the traction limit of a hydro-mechanic phase, where it can decide the acceleration; on a
             # braking curve whose deceleration the brake alone gives (net force <= 0) it cannot
             # bind (f_max >= 0), and a coast off the crawl needs none
@@ -468,8 +537,11 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
             # earliest event inside the remaining step
             tau = tau_rem
             ev = EV_NONE
-            if (regime == CRUISE or (regime == ACCEL and departed)) and s <= s_cr and s_cr < length:
-                if v * tau + 0.5 * a * tau * tau > s_cr - s:
+            if regime == CRUISE or (regime == ACCEL and departed):
+                if s > s_cr:
+                    decided = True
+                elif s_cr < length and v * tau + 0.5 * a * tau * tau > s_cr - s:
+                    decided = True
                     tc = time_to_distance(v, a, s_cr - s)
                     if tc < tau:
                         tau = tc
@@ -762,6 +834,7 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
                     arrived = True
                     break
                 regime = CRUISE if s <= s_cr else COAST
+                decided = decided or s > s_cr
             elif ev == EV_ARRIVE:
                 s = length
                 arrived = True
@@ -783,8 +856,11 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
                     a_trac = (f_max - f_res - f_grad) * inv_meff
                 while i_lim + 1 < n_lim and lim_x[i_lim + 1] <= s + EPS_X:
                     i_lim += 1
-                if regime == CRUISE and v < min(v_d, lim_v[i_lim]) - EPS_V and s <= s_cr:
-                    regime = ACCEL  # T2 where a higher limit starts
+                if regime == CRUISE and v < min(v_d, lim_v[i_lim]) - EPS_V:
+                    if s <= s_cr:
+                        regime = ACCEL  # T2 where a higher limit starts
+                    else:
+                        decided = True
             if tau_rem <= 1e-12:
                 break
         if stalled:
@@ -833,6 +909,32 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
 
 
 @jit
+def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
+    """Simulate one subsection.
+
+    Parameters: ``veh`` the vehicle record (``kernels.params``: ``SimpleParams``, ``DieselParams`` or
+    ``HybridParams``) and ``sec`` the section tuple of ``fastrail.kernels.pack``; ``length`` [m];
+    ``p_va`` desired-speed fraction; ``s_cr`` cruise end [m] (``NO_COAST`` never coasts); ``q``
+    braking-force factor; ``x`` boosting factor of eq. (9) in [-1, 2] and ``soc0`` the starting
+    state of charge (hybrid and battery-electric only; ignored otherwise) -- x in (1, 2] is a hybrid
+    that drives as at x = 1 and recuperates only the share 2 - x of what it could (the friction
+    brake takes the rest: the SOC balance on a long descent); ``rec`` a (NREC, n) array filled
+    per step when n > 0.
+
+    Returns a :class:`~fastrail.kernels.params.RunTotals` (its ``cost``: fuel [kg] or energy [J] by
+    family, see ``kernels.params``).
+    """
+    return simulate_from(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec, rec, rec)
+
+
+@jit
 def run(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps):
     """``simulate`` without a trajectory record."""
-    return simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, np.empty((NREC, 0)))
+    empty = np.empty((NREC, 0))
+    return simulate_from(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, empty, empty, empty)
+
+
+@jit
+def run_from(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, start, keep):
+    """``simulate_from`` without a trajectory record: the searches' restart of a run (``kernels.search``)."""
+    return simulate_from(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, np.empty((NREC, 0)), start, keep)
