@@ -17,7 +17,10 @@ The bisections on s_cr reuse work: every run of one bisection has a cruise end a
 bracket's slow end, and up to the step in which that end first decided anything the runs are the
 same, so each goes on from the state the run at the slow end saved there
 (``kernels.section.simulate_from``) instead of from departure -- bit for bit the same times and
-costs, the acceleration and the cruise up to the slow end not simulated again.
+costs, the acceleration and the cruise up to the slow end not simulated again. And the searches that
+need times only (the p_va range, a hybrid's s_cr bisection, Hybrid 2's q bisection) run on
+``kernels.families.timing_record``: a hybrid's runs as the diesel's, the same trajectory at the
+diesel's cost per step.
 """
 
 import math

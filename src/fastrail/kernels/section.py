@@ -28,7 +28,7 @@ exceeded and the train stops at the station.
 Restarts (``simulate_from``): a run saves its state at the start of the first step in which its
 cruise end s_cr decides anything; up to there every run with a larger s_cr is the same run, so the
 bisections on s_cr (``kernels.search``) go on from that state. Its plain-Python twin is the run
-from departure: the tests hold the two equal bit for bit (tests/test_restart.py).
+from departure: the tests hold the two equal bit for bit (tests/test_search_reuse.py).
 """
 
 import math
