@@ -10,7 +10,9 @@ enters a figure), medians of 7 batches:
 * the compiled work of that run: ``kernels.section.run`` (no record) called directly [us];
 * API call overhead = the two's difference [us];
 * simulated seconds per wall second through ``evaluate_section``;
-* ``time_optimal`` of the whole Maintalbahn journey (26 recorded runs) [ms].
+* ``time_optimal`` of the whole Maintalbahn journey (26 recorded runs) [ms];
+* the process's first ``optimise`` (Table I, 2 workers: kernels loaded from the JIT cache, workers
+  started) [s], and warm ``optimise`` on 1 and 2 workers, medians of 5 [ms].
 """
 
 import argparse
@@ -33,6 +35,9 @@ except ImportError:  # checkouts before the package layout
     from fastrail.packing import max_steps_for, pack_section, pack_vehicle
 v = fastrail.load_vehicle("vt642")
 t = fastrail.load_track("maintalbahn")
+t0 = time.perf_counter()
+fastrail.optimise(v, t, reserve=0.1, n_jobs=2)
+first_optimise_s = time.perf_counter() - t0
 sec = t.sections[3]
 veh, psec, n = pack_vehicle(v), pack_section(sec), max_steps_for(sec)
 
@@ -52,8 +57,11 @@ api = median_us(lambda: fastrail.evaluate_section(v, t, 3, 0.8), 300)
 kernel = median_us(lambda: run(veh, psec, sec.length_m, 0.8, NO_COAST, 1.0, 0.0, 0.5, n), 300)
 sim_s = fastrail.evaluate_section(v, t, 3, 0.8).time_s
 journey = median_us(lambda: fastrail.time_optimal(v, t), 5) / 1e3
+warm = {n: median_us(lambda: fastrail.optimise(v, t, reserve=0.1, n_jobs=n), 5) / 1e3 for n in (1, 2)}
 print(json.dumps({"evaluate_section_us": api, "compiled_run_us": kernel, "overhead_us": api - kernel,
-                  "sim_s_per_wall_s": sim_s / (api * 1e-6), "time_optimal_ms": journey}))
+                  "sim_s_per_wall_s": sim_s / (api * 1e-6), "time_optimal_ms": journey,
+                  "first_optimise_2_jobs_s": first_optimise_s, "optimise_1_job_warm_ms": warm[1],
+                  "optimise_2_jobs_warm_ms": warm[2]}))
 """
 
 

@@ -37,7 +37,8 @@ _WRITER = textwrap.dedent("""
                                          davis_c_n_s2_m2=5.0, efficiency=0.85, regen_fraction=0.0, speed_max_m_s=40.0)
         line = fastrail.Track(stations_m=[0.0, 800.0, 1500.0], speed_limits=[(0.0, 1500.0, 20.0)], dwell_s=10.0)
         grid = {"vehicle.mass_kg": [60000.0 + 10.0 * k for k in range(n)]}
-        kw = dict(backend="dask", dask_local=1) if backend == "dask" else dict(n_jobs=2 if backend == "loky" else 1)
+        kw = dict(backend="dask", dask_local=1) if backend == "dask" else dict(
+            backend=backend if backend in ("threads", "loky") else "threads", n_jobs=1 if backend == "serial" else 2)
         t0 = time.time()
         try:
             r = fastrail.sweep(vehicle, line, grid, store=store, progress=False, batch_size=4, **kw)
@@ -96,7 +97,7 @@ def reference(writer, tmp_path_factory):
 
 TWO_WRITERS = ([("loky", 0.1 + 4.9 * k / 19) for k in range(0, 20, 2)] + [("dask", 0.1 + 4.9 * k / 19)
                                                                          for k in range(1, 20, 2)]
-               if LONG else [("loky", 0.1), ("loky", 1.5), ("dask", 0.5)])
+               if LONG else [("loky", 0.1), ("loky", 1.5), ("threads", 0.5), ("dask", 0.5)])
 
 
 @pytest.mark.parametrize("backend,delay", TWO_WRITERS)

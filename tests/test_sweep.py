@@ -92,12 +92,27 @@ def test_killed_sweep_loses_nothing_and_resumes(tmp_path, vt642):
 def test_dask_local_cluster_matches_loky(tmp_path, vt642):
     pytest.importorskip("dask.distributed")
     grid = {"reserve": [0.05, 0.15], "vehicle.mass_kg": [80000.0, 88000.0]}
-    loky = fastrail.sweep(vt642, LINE, grid, store=tmp_path / "l.h5", n_jobs=2, progress=False)
+    loky = fastrail.sweep(vt642, LINE, grid, store=tmp_path / "l.h5", n_jobs=2, backend="loky", progress=False)
     dask = fastrail.sweep(vt642, LINE, grid, store=tmp_path / "d.h5", n_jobs=2, backend="dask", dask_local=2,
                           progress=False)
     assert loky.ran == dask.ran == 4
     a, b = read_sweep(tmp_path / "l.h5"), read_sweep(tmp_path / "d.h5")
     np.testing.assert_array_equal(a, b)
+
+
+def test_threads_match_loky_and_a_serial_sweep(tmp_path, vt642):
+    """The default backend (threads of this process, the kernels without the GIL) gives the rows of
+    loky processes and of one worker, bit for bit, and refuses an unknown backend by name."""
+    grid = {"reserve": [0.05, 0.15], "vehicle.mass_kg": [80000.0, 84000.0, 88000.0]}
+    runs = {name: fastrail.sweep(vt642, LINE, grid, store=tmp_path / f"{name}.h5", progress=False, **kw)
+            for name, kw in (("threads", dict(n_jobs=2)), ("loky", dict(n_jobs=2, backend="loky")),
+                             ("serial", dict(n_jobs=1, backend="threads")))}
+    assert all(r.ran == 6 and not r.failed for r in runs.values())
+    ref = read_sweep(tmp_path / "serial.h5")
+    for name in ("threads", "loky"):
+        np.testing.assert_array_equal(read_sweep(tmp_path / f"{name}.h5"), ref)
+    with pytest.raises(FastrailError, match=r"backend must be one of 'threads', 'loky', 'dask', got 'mpi'"):
+        fastrail.sweep(vt642, LINE, grid, store=tmp_path / "x.h5", backend="mpi")
 
 
 def test_bad_specs(tmp_path, vt642):
@@ -145,6 +160,12 @@ def test_cli_sweep_with_example_spec(tmp_path, capsys):
     assert "pass resume=True (--resume)" in capsys.readouterr().err
     assert main(["sweep", str(spec), "--store", str(store), "--resume", "--quiet"]) == 0
     assert "0 cases run, 2 already" in capsys.readouterr().out
+    on_loky = tmp_path / "loky.h5"
+    assert main(["sweep", str(spec), "--store", str(on_loky), "--backend", "loky", "--jobs", "2", "--quiet"]) == 0
+    np.testing.assert_array_equal(read_sweep(on_loky), read_sweep(store))
+    with pytest.raises(SystemExit):
+        main(["sweep", str(spec), "--store", str(tmp_path / "x.h5"), "--backend", "mpi"])
+    assert "invalid choice: 'mpi'" in capsys.readouterr().err
     example = os.path.join(os.path.dirname(__file__), "..", "examples", "sweep_reserve_mass.toml")
     from fastrail.studies.sweep import expand_cases, load_spec
 

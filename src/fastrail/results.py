@@ -4,6 +4,7 @@ SI inside; litres and kWh are the user-facing totals (``fuel_l``, ``energy_kwh``
 """
 
 import dataclasses
+import functools
 import json
 import math
 import os
@@ -56,6 +57,19 @@ BATTERY_FIELDS = {name: HYBRID_FIELDS[name] for name in ("soc", "battery_power_w
                                                           "chemical_power_w")}
 _OPTIONAL_FIELDS = {**HYBRID_FIELDS, **ELECTRIC_FIELDS}
 _INT_FIELDS = ("gear", "regime", "mode")
+
+
+@functools.lru_cache(maxsize=None)
+def _record_rows(hybrid, electric, battery):
+    """Field name -> record row of a trajectory with these rows."""
+    fields = dict(TRAJECTORY_FIELDS)
+    if hybrid:
+        fields.update(HYBRID_FIELDS)
+    if electric:
+        fields.update(ELECTRIC_FIELDS)
+    if battery:
+        fields.update(BATTERY_FIELDS)
+    return {name: row for name, (row, _) in fields.items()}
 
 
 @dataclass(frozen=True, eq=False)
@@ -175,18 +189,15 @@ class Trajectory:
         battery : bool
             Also take the battery rows (SOC, battery powers and current).
         """
-        cols = {}
-        fields = dict(TRAJECTORY_FIELDS)
-        if hybrid:
-            fields.update(HYBRID_FIELDS)
-        if electric:
-            fields.update(ELECTRIC_FIELDS)
-        if battery:
-            fields.update(BATTERY_FIELDS)
-        block = rec[:, :n].copy()  # one copy; the float fields are rows of it (the kernel's buffer is reused)
-        for name, (row, _) in fields.items():
-            cols[name] = block[row].astype(np.int64) if name in _INT_FIELDS else block[row]
-        return cls(**cols, t_end_s=float(t_end), s_end_m=float(s_end))
+        # One copy (the kernel's buffer is reused) and no field yet: a short library call would pay more
+        # for ~20 row views and the generated __init__ of ~27 frozen fields than for its run, and
+        # most callers read a few fields or none (see _RecordedTrajectory).
+        traj = object.__new__(_RecordedTrajectory)
+        fields = traj.__dict__
+        fields["_record"] = rec[:, :n].copy()
+        fields["_record_rows"] = _record_rows(bool(hybrid), bool(electric), bool(battery))
+        fields["t_end_s"], fields["s_end_m"] = float(t_end), float(s_end)
+        return traj
 
     @property
     def is_hybrid(self):
@@ -212,6 +223,40 @@ class Trajectory:
 
     def __len__(self):
         return int(self.t_s.size)
+
+
+class _RecordRow:
+    """A trajectory field read from the run's record when first used: a view of its row (a copy as
+    int64 for the integer fields), None where the trajectory has no such row. A non-data descriptor,
+    so the value, once made, sits in the instance and is found there from then on."""
+
+    def __set_name__(self, owner, name):
+        self.name = name
+
+    def __get__(self, traj, owner=None):
+        if traj is None:
+            return getattr(Trajectory, self.name, None)
+        row = traj._record_rows.get(self.name)
+        value = None if row is None else traj._record[row]
+        if value is not None and self.name in _INT_FIELDS:
+            value = value.astype(np.int64)
+        traj.__dict__[self.name] = value
+        return value
+
+
+class _RecordedTrajectory(Trajectory):
+    """The :class:`Trajectory` of :meth:`Trajectory.from_record`: the same fields, made from one copy of
+    the record on first use (``dataclasses.replace`` and pickling give the fields as usual)."""
+
+    def __repr__(self):
+        return "Trajectory" + super().__repr__()[len(type(self).__qualname__):]
+
+
+for _name in (*TRAJECTORY_FIELDS, *_OPTIONAL_FIELDS):
+    _row = _RecordRow()
+    _row.__set_name__(_RecordedTrajectory, _name)
+    setattr(_RecordedTrajectory, _name, _row)
+del _name, _row
 
 
 @dataclass(frozen=True, eq=False)

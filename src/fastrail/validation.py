@@ -28,6 +28,8 @@ def number(name, value, lo=-math.inf, hi=math.inf, lo_open=False, hi_open=False)
 
 
 def _is_number(value):
+    if type(value) is float or type(value) is int:  # the common case, before the slower ABC check
+        return True
     if isinstance(value, np.ndarray) and value.ndim == 0:
         return value.dtype.kind in "iuf"
     return isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))

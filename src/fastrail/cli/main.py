@@ -202,7 +202,7 @@ def _cmd_sweep(args):
 
     spec = load_spec(args.spec)
     store = args.store or spec["store"] or "sweep.h5"
-    backend = "dask" if (args.dask_scheduler or args.dask_local) else "loky"
+    backend = "dask" if (args.dask_scheduler or args.dask_local) else args.backend
     res = sweep(spec["vehicle"], spec["track"], spec["grid"], store=store, n_jobs=args.jobs, backend=backend,
                 resume=args.resume, reserve=spec["reserve"], optimise_braking=spec["optimise_braking"],
                 progress=False if args.quiet else None, dask_scheduler=args.dask_scheduler,
@@ -308,6 +308,8 @@ def build_parser():
     w.add_argument("--jobs", type=_jobs, default=2, help="parallel workers (default 2)")
     w.add_argument("--resume", action="store_true", help="continue an existing store of the same sweep")
     w.add_argument("--quiet", action="store_true", help="no progress bar")
+    w.add_argument("--backend", choices=("threads", "loky"), default="threads",
+                   help="local workers: threads of this process (default) or loky processes")
     dask = w.add_mutually_exclusive_group()
     dask.add_argument("--dask-scheduler", metavar="ADDRESS", help="run on an existing Dask cluster")
     dask.add_argument("--dask-local", metavar="N", type=_jobs, help="start a local Dask cluster of N workers")

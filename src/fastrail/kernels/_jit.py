@@ -2,6 +2,8 @@
 
 ``cache=True`` so a new process (a joblib worker, the next run) loads machine code from disk
 instead of compiling; ``fastmath`` stays off so that fuel totals are bit-for-bit reproducible.
+``nogil`` so that the subsections of a journey and the cases of a sweep run on threads
+(``solve.sections.run_parallel``, ``studies.sweep``): a compiled search holds no Python object.
 ``FASTRAIL_BOUNDSCHECK=1`` in the environment compiles every kernel with bounds checking (a
 safety test mode).
 
@@ -42,8 +44,8 @@ def cache_is_cold():
     """True while no kernel of these sources is compiled on disk yet: the next run compiles."""
     return not (os.path.isdir(CACHE_DIR) and any(Path(CACHE_DIR).rglob("*.nbi")))
 
-jit = numba.njit(cache=True, fastmath=False, error_model="numpy", boundscheck=BOUNDSCHECK)
+jit = numba.njit(cache=True, fastmath=False, error_model="numpy", boundscheck=BOUNDSCHECK, nogil=True)
 
 # small helpers called once or more per step: inlined at the Numba IR level
-jit_inline = numba.njit(cache=True, fastmath=False, error_model="numpy", boundscheck=BOUNDSCHECK,
+jit_inline = numba.njit(cache=True, fastmath=False, error_model="numpy", boundscheck=BOUNDSCHECK, nogil=True,
                         inline="always")

@@ -22,6 +22,7 @@ from scipy.optimize import brentq
 
 from .codes import SRC_BATTERY, SRC_GENSET
 from ..errors import FastrailError
+from ..memo import by_identity
 from .params import (
     DIESEL,
     HYBRID,
@@ -51,10 +52,12 @@ def _f64(x):
     return np.ascontiguousarray(np.asarray(x, dtype=np.float64))
 
 
+@by_identity()
 @functools.lru_cache(maxsize=256)
 def pack_vehicle(vehicle):
-    """The kernel record of ``vehicle`` (cached: vehicles are frozen and hashable); its class is the
-    kernel family (``kernels.families``)."""
+    """The kernel record of ``vehicle``; its class is the kernel family (``kernels.families``).
+    Cached: vehicles are frozen, so by identity first (a vehicle's hash walks its whole tree, ~2 us),
+    then by value (an equal vehicle built again shares the record)."""
     if isinstance(vehicle, SimpleVehicle):
         return _pack_simple(vehicle)
     if isinstance(vehicle, HydroMechanicVehicle):
@@ -479,8 +482,11 @@ def _pack_hybrid(veh):
                        **_battery(bat))
 
 
+@by_identity()
 def pack_section(section):
-    """The packed :class:`~fastrail.kernels.section_records.PaperSection` of a :class:`fastrail.track.Section`."""
+    """The packed :class:`~fastrail.kernels.section_records.PaperSection` of a :class:`fastrail.track.Section`,
+    cached by identity (sections are frozen): a library call then passes the same record every time,
+    and ``kernels.entry`` calls the compiled run without typing it again."""
     return PaperSection(
         _f64(section.limit_x_m), _f64(section.limit_v_m_s), _f64(section.grade_x_m),
         _f64(section.grade), _f64(section.target_x_m), _f64(section.target_v_m_s),

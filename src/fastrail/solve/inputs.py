@@ -8,6 +8,7 @@ import numpy as np
 
 from .. import validation as val
 from ..errors import FastrailError, InfeasibleError
+from ..memo import by_identity
 from ..io.toml import load_track, load_vehicle
 from ..kernels.params import SIMPLE, family_name
 from ..kernels.pack import pack_vehicle
@@ -126,8 +127,10 @@ def _permille(grade):
     return f"{1000 * grade:.1f}" if abs(1000 * grade) >= 0.05 else f"{1000 * grade:.3g}"
 
 
+@by_identity()
 def check_climbable(vehicle, section):
-    """Refuse a subsection with an uphill the vehicle cannot start on (names the gradient)."""
+    """Refuse a subsection with an uphill the vehicle cannot start on (names the gradient). A pass is
+    remembered for the same vehicle and section (both frozen): library calls in a loop ask it every time."""
     veh = pack_vehicle(vehicle)
     body = veh.body
     if family_name(veh) == SIMPLE:

@@ -67,11 +67,12 @@ _RECORDS = threading.local()
 
 
 def _record_buffer(n):
-    """A zeroed record of at least ``n`` steps, reused by this thread: allocating and zeroing the whole
-    step cap on every call cost several times the run itself (a 4 km subsection's cap is 3 MB)."""
+    """A record of at least ``n`` steps, reused by this thread: allocating the whole step cap on every
+    call cost several times the run itself (a 4 km subsection's cap is 3 MB). It is never cleared: a
+    run writes every row of each step it records, and only those columns are read."""
     rec = getattr(_RECORDS, "rec", None)
     if rec is None or rec.shape[1] < n:
-        rec = np.zeros((L.NREC, n))
+        rec = np.empty((L.NREC, n))
         _RECORDS.rec = rec
     return rec
 
@@ -80,13 +81,10 @@ def record_run(veh, psec, section, p_va, s_cr, q, x, soc0, electric=False, batte
     n = max_steps_for(section)
     rec = _record_buffer(n)
     r = simulate_call(veh, psec, section.length_m, p_va, s_cr, q, x, soc0, n, rec)
-    try:
-        if r.status != OK:
-            simulation_failed(section, r.status, f"the run at p_va={p_va:g}, s_cr={min(s_cr, section.length_m):g} m")
-        traj = Trajectory.from_record(rec, r.steps, r.time_s, r.s_end_m, hybrid=isinstance(veh, HybridParams),
-                                      electric=electric, battery=battery)  # copies the rows it takes
-    finally:
-        rec[:, :min(r.steps + 1, n)] = 0.0  # only the columns the run wrote: the buffer is zero again
+    if r.status != OK:
+        simulation_failed(section, r.status, f"the run at p_va={p_va:g}, s_cr={min(s_cr, section.length_m):g} m")
+    traj = Trajectory.from_record(rec, r.steps, r.time_s, r.s_end_m, hybrid=isinstance(veh, HybridParams),
+                                  electric=electric, battery=battery)  # copies the columns it takes
     return r.time_s, r.cost, r.traction_work_j, r.braking_work_j, traj, r.soc_end, r.recuperated_j
 
 
@@ -258,7 +256,11 @@ def carry_deficits(vehicle, sections, targets, rows, q, braking, settings):
 
 
 def run_parallel(fn, items, n_jobs, *args):
-    """Run ``fn(chunk, *args)`` over interleaved chunks of ``items``; results in item order."""
+    """Run ``fn(chunk, *args)`` over interleaved chunks of ``items``; results in item order.
+
+    On threads: the searches are compiled kernels that release the GIL (~90 % of a journey), so two
+    threads share the work as two processes would, without starting workers that import fastrail and
+    load the kernels (~2 s, longer than a whole warm Table I) or pickling every result back."""
     from joblib import Parallel, delayed
 
     jobs = len(items) if n_jobs == -1 else min(n_jobs, len(items))
@@ -267,7 +269,7 @@ def run_parallel(fn, items, n_jobs, *args):
     if jobs == 1:
         parts = [fn(chunks[0], *args)]
     else:
-        parts = Parallel(n_jobs=jobs, backend="loky")(delayed(fn)(c, *args) for c in chunks)
+        parts = Parallel(n_jobs=jobs, backend="threading")(delayed(fn)(c, *args) for c in chunks)
     merged = [r for part in parts for r in part]
     return sorted(merged, key=lambda r: r[0])
 

@@ -2,9 +2,10 @@
 
 A sweep is a vehicle, a line and a grid of parameter paths -> values (a cartesian product) or a list
 of explicit cases. Each case is a whole journey: the time-optimal run and the fuel-optimised one
-(Hybrid 1 or 2 for a hybrid). Cases run in batches on joblib workers (loky, or Dask for more than
-one machine); every finished case is written to the store at once, so an interrupted sweep -- even
-a killed process -- loses nothing it had finished, and ``resume`` skips what is done. One writer per
+(Hybrid 1 or 2 for a hybrid). Cases run in batches on joblib workers: threads of this process by
+default (the compiled kernels release the GIL, so a sweep pays no worker start and no kernel
+loading), loky processes, or Dask for more than one machine; every finished case is written to the
+store at once, so an interrupted sweep -- even a killed process -- loses nothing it had finished, and ``resume`` skips what is done. One writer per
 store is enforced (a lock file beside it); resuming a damaged store recovers every complete row or
 refuses, within seconds (see :mod:`fastrail.io.sweep_store`).
 """
@@ -279,7 +280,10 @@ def _batches(items, size):
         yield items[i:i + size]
 
 
-def sweep(vehicle, track, grid, store="sweep.h5", n_jobs=2, backend="loky", resume=True, reserve=0.10,
+BACKENDS = ("threads", "loky", "dask")
+
+
+def sweep(vehicle, track, grid, store="sweep.h5", n_jobs=2, backend="threads", resume=True, reserve=0.10,
           optimise_braking=False, settings=None, batch_size=None, progress=None, dask_scheduler=None,
           dask_local=None):
     """Run every case of ``grid`` (whole-journey optimisations) into the HDF5 ``store``.
@@ -298,7 +302,9 @@ def sweep(vehicle, track, grid, store="sweep.h5", n_jobs=2, backend="loky", resu
     n_jobs : int
         Workers (joblib): 1 to 4096, or -1 for one per CPU.
     backend : str
-        "loky" (local processes) or "dask" (with ``dask_scheduler`` or ``dask_local``).
+        "threads" (threads of this process: the kernels release the GIL, and nothing is started or
+        loaded), "loky" (local processes, each importing fastrail and loading the kernels once per
+        sweep) or "dask" (with ``dask_scheduler`` or ``dask_local``).
     resume : bool
         Continue an existing store of the same sweep, skipping finished cases.
     reserve, optimise_braking : float, bool
@@ -325,8 +331,8 @@ def sweep(vehicle, track, grid, store="sweep.h5", n_jobs=2, backend="loky", resu
             build_case(vehicle, track, case, base)
         except FastrailError as exc:
             raise FastrailError(f"case {i} {case}: {exc}") from None
-    if backend not in ("loky", "dask"):
-        raise FastrailError(f"backend must be 'loky' or 'dask', got {backend!r}")
+    if backend not in BACKENDS:
+        raise FastrailError(f"backend must be one of {', '.join(map(repr, BACKENDS))}, got {backend!r}")
     n_jobs = val.jobs("n_jobs", n_jobs, 4096)
     spec_text, spec_hash = _spec_json(vehicle, track, cases, base, settings)
     with _TerminateCleanly():
@@ -355,7 +361,7 @@ def _run(vehicle, track, cases, base, settings, store, spec_text, spec_hash, n_j
         if backend == "dask":
             client, cluster = _dask_client(dask_scheduler, dask_local)
         params = {i: [float(plain(c[p])) for p in cases[0]] for i, c in todo}
-        ctx = parallel_config(backend="dask") if backend == "dask" else parallel_config(backend="loky")
+        ctx = parallel_config(backend={"threads": "threading"}.get(backend, backend))
         with ctx:
             runner = Parallel(n_jobs=n_jobs, return_as="generator_unordered")
             jobs = (delayed(_run_batch)(vehicle, track, b, base, settings) for b in _batches(todo, size))
