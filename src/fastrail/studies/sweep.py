@@ -5,9 +5,10 @@ of explicit cases. Each case is a whole journey: the time-optimal run and the fu
 (Hybrid 1 or 2 for a hybrid). Cases run in batches on joblib workers: threads of this process by
 default (the compiled kernels release the GIL, so a sweep pays no worker start and no kernel
 loading), loky processes, or Dask for more than one machine; every finished case is written to the
-store at once, so an interrupted sweep -- even a killed process -- loses nothing it had finished, and ``resume`` skips what is done. One writer per
-store is enforced (a lock file beside it); resuming a damaged store recovers every complete row or
-refuses, within seconds (see :mod:`fastrail.io.sweep_store`).
+store at once, so an interrupted sweep -- even a killed process -- loses nothing it had finished,
+and ``resume`` skips what is done. One writer per store is enforced (a lock file beside it);
+resuming a damaged store recovers every complete row or refuses, within seconds (see
+:mod:`fastrail.io.sweep_store`).
 """
 
 import dataclasses
