@@ -31,6 +31,7 @@ from fastrail.kernels.codes import (
     OK,
     SEARCH_EARLY,
     SEARCH_INFEASIBLE,
+    SEARCH_NO_CANDIDATE,
     SEARCH_OK,
     SEARCH_SOC_LOW,
 )
@@ -434,6 +435,39 @@ def test_optimise_braking_is_a_local_minimum_and_not_worse_than_hybrid_1():
     slope = max(abs(costs[2] - b.cost), abs(costs[3] - b.cost)) / S.q_tol
     allowed = SLOPE_MARGIN * slope * S.q_tol + 2 * slack
     assert (costs >= b.cost - allowed).all(), (costs - b.cost, allowed)
+
+
+@pytest.mark.parametrize("factor", [1.25, 1.1, 0.97])
+def test_optimise_braking_without_the_fallbacks_is_the_same_search(factor):
+    """``fallback=None`` (the paper's search alone at every q: what ``solve.sections`` calls first, so
+    that a line that never needs the fallbacks never compiles them) returns the default's result, bit
+    for bit, where no q needs a fallback -- here softer braking, full braking and infeasible."""
+    c = case("hybrid", "short")
+    target = factor * c.fastest_time()
+    full = optimise_braking(c.veh, c.sec, c.length, target, c.soc0, c.lim)
+    alone = optimise_braking(c.veh, c.sec, c.length, target, c.soc0, c.lim, -1.0, None)
+    assert full.status != SEARCH_NO_CANDIDATE
+    assert alone == full
+
+
+# a 3 % descent over 7 km below a 100 km/h limit: at soft braking (q <= 0.7, 10 % reserve) the paper's
+# search meets the time with no candidate (found by a scan of descents, limits and q)
+DESCENT = fastrail.Track(stations_m=[0.0, 8000.0], speed_limits=[(0.0, 8000.0, 100 * KMH)],
+                         gradients=[(0.0, 500.0, 0.0), (500.0, 7500.0, -0.03), (7500.0, 8000.0, 0.0)],
+                         return_journey=False)
+
+
+def test_optimise_braking_runs_again_with_the_fallbacks_where_a_q_needs_them():
+    c = Case(HYBRID, DESCENT.sections[0], HYBRID.battery.soc_start)
+    target = 1.1 * c.fastest_time()
+    alone = optimise_braking(c.veh, c.sec, c.length, target, c.soc0, c.lim, -1.0, None)
+    assert alone.status == SEARCH_NO_CANDIDATE and math.isinf(alone.cost)
+    full = optimise_braking(c.veh, c.sec, c.length, target, c.soc0, c.lim)
+    assert full.status == SEARCH_OK
+    # the journey API takes the second call's result: the same plan, and it meets the time
+    sec = fastrail.optimise(HYBRID, DESCENT, running_times_s=[target], optimise_braking=True, n_jobs=1).sections[0]
+    assert (sec.q, sec.p_va, sec.s_cr_m, sec.x) == (full.q, full.p_va, full.s_cr_m, full.x)
+    assert abs(sec.time_s - target) <= S.time_tol_s
 
 
 def test_optimise_braking_infeasible():

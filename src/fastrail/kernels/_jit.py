@@ -46,6 +46,11 @@ def cache_is_cold():
 
 jit = numba.njit(cache=True, fastmath=False, error_model="numpy", boundscheck=BOUNDSCHECK, nogil=True)
 
-# small helpers called once or more per step: inlined at the Numba IR level
+# The larger branchy helpers of every step (kernels.powertrain: shift, pump_point, the hybrid's split;
+# the braking-curve crossings): copied into their caller at the Numba IR level. Every other helper is
+# a plain ``jit`` function, linked into its caller and inlined there by LLVM, and compiled once
+# instead of once per call site. Copying all of them made the step loop's IR so long that its SSA
+# reconstruction, typing and lowering took most of a first run (cold bench_interface: 234 s, now
+# 128 s) at the same ns per step; copying none was 92 s but ~10 % slower steps (diesel, hybrid).
 jit_inline = numba.njit(cache=True, fastmath=False, error_model="numpy", boundscheck=BOUNDSCHECK, nogil=True,
                         inline="always")

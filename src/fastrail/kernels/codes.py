@@ -39,5 +39,6 @@ SEARCH_SOC_HIGH = 5  # even pure M/G drive (x = 1) leaves the battery above its 
 SEARCH_SOC_JUMP = 6  # the final SOC jumps across the starting SOC: no x balances it to soc_tol
 SEARCH_TIME_JUMP = 7  # the running time jumps across the target: no (p_va, s_cr) the searches reach meets it
 # internal: the paper's search found no candidate that meets the time; the fallbacks take over
-# (kernels.search.optimise_section_fallback); never returned by optimise_section
+# (kernels.search.optimise_section_fallback); never returned by optimise_section, nor by
+# optimise_braking unless called with fallback=None
 SEARCH_NO_CANDIDATE = 8

@@ -24,7 +24,7 @@ import math
 
 import numpy as np
 
-from ._jit import jit, jit_inline
+from ._jit import jit
 from .codes import SRC_GENSET
 from .families import FAMILY_HYDRO, family_of, has_effort_curve
 from .powertrain import (clamp_input_torque, engine_power, fuel_rate, pump_point, simple_force_max, table, table2,
@@ -34,7 +34,7 @@ INF = np.inf
 KERNEL_STEP_S = 1.0  # the step of kernels.section: its traction limit lags the speed by up to this
 
 
-@jit_inline
+@jit
 def diesel_rate(f, v, body, eng, tr, kw, kf, av_t, ct_t, c_tr, c_trl):
     """(fuel rate of the whole vehicle [kg/s], gear) giving wheel force ``f`` > 0 at speed ``v``
     in the cheapest gear able to (inf, -1 if none): the step kernel's traction branch per gear.
@@ -75,7 +75,7 @@ def diesel_rate(f, v, body, eng, tr, kw, kf, av_t, ct_t, c_tr, c_trl):
     return best, best_g
 
 
-@jit_inline
+@jit
 def diesel_force_max(v, body, eng, tr, kw, kf, av_t, ct_t):
     """Largest wheel force of the vehicle at speed ``v`` in any gear :func:`diesel_rate` may use [N]."""
     w_idle, w_max = eng.idle_speed_rad_s, eng.max_speed_rad_s

@@ -2,16 +2,19 @@
 
 Diesel: traction limit, shifting, engine power and fuel. Hybrid: M/G losses, converter, battery.
 
-Performance rule of this module: a helper that takes an array has no branch. Numba counts
-references to array arguments of an inlined helper, and its reference-count pruning only removes
-the pairs inside a single basic block; a branchy helper with array arguments leaves two atomic
-library calls per array per step on the hot path (measured: 16 ns -> 34 ns for one lookup).
-Branchy physics therefore takes scalars; table lookups happen in the step loop.
+Performance rules of this module:
+* a helper that takes an array has no branch. Numba counts references to array arguments of an
+  inlined helper, and its reference-count pruning only removes the pairs inside a single basic
+  block; a branchy helper with array arguments leaves two atomic library calls per array per step on
+  the hot path (measured: 16 ns -> 34 ns for one lookup). Branchy physics therefore takes scalars;
+* ``jit_inline`` (copied into the caller's IR) only for the larger branchy helpers of every step
+  (shift, pump_point, the hybrid's split); the rest are ``jit`` and LLVM inlines them
+  (``kernels._jit`` gives the measurements).
 """
 
 import math
 
-from ._jit import jit_inline as jit
+from ._jit import jit, jit_inline
 
 
 @jit
@@ -54,7 +57,7 @@ def clamp_input_torque(t, w_e, w_max, t_in_max):
     return min(max(t, 0.0), t_in_max)
 
 
-@jit
+@jit_inline
 def shift(gear, n_gears, w_t, load, tr):
     """One shift at most from the previous step's gear, decided on input speed and previous load
     (``tr`` the :class:`~fastrail.kernels.params.Transmission`)."""
@@ -155,7 +158,7 @@ def battery_current(p_batt, u0, r):
     return 2.0 * p_batt / (u0 + math.sqrt(disc))
 
 
-@jit
+@jit_inline
 def battery_window(soc, u0, tau, bat):
     """Terminal power range [W] the battery ``bat`` allows over a phase of ``tau`` s: power and current
     limits, and no current that would carry the SOC out of its window within the phase."""
@@ -166,7 +169,7 @@ def battery_window(soc, u0, tau, bat):
             min(bat.power_discharge_max_w, u0 * i_hi - r * i_hi * i_hi))
 
 
-@jit
+@jit_inline
 def mg_chain(p_mg, w, engaged, mg):
     """(P_el, P_dc, P_batt) for M/G ``mg`` at mechanical power ``p_mg`` and speed ``w`` (engaged or not)."""
     p_el = mg_electric(p_mg, w, mg.loss_copper_w_per_nm2, mg.loss_iron_w_s, mg.loss_constant_w) if engaged else 0.0
@@ -181,7 +184,7 @@ def mg_for_battery(p_batt, w, mg):
                                 mg.loss_copper_w_per_nm2, mg.loss_iron_w_s, mg.loss_constant_w)
 
 
-@jit
+@jit_inline
 def hybrid_power(p_mg_req, w, coupled, soc, tau, u0, mg, bat):
     """One phase of the electric path of M/G ``mg`` and battery ``bat``: (P_mg, P_el, P_dc, P_batt, I,
     M/G on).
@@ -239,7 +242,7 @@ def ecms_stationary(a, c, eta_k, price, s_eq, u0, r, p_aux_el):
     return -2.0 * cc / (1.0 + math.sqrt(max(0.0, 1.0 - 4.0 * a * cc)))
 
 
-@jit
+@jit_inline
 def ecms_cost(p_mg, p_shaft, w, s_eq, u0, inv_c1, inv_1mpm, eng, mg, bat):
     """J [kg/s] of one unit with the M/G at ``p_mg`` and the engine running for the rest."""
     c2_eta = mg.clutch_mg_efficiency
@@ -249,7 +252,7 @@ def ecms_cost(p_mg, p_shaft, w, s_eq, u0, inv_c1, inv_1mpm, eng, mg, bat):
     return fuel + s_eq * u0 * battery_current(p_batt, u0, bat.resistance_ohm)
 
 
-@jit
+@jit_inline
 def ecms_share(p_shaft, w, cap, s_eq, pb_lo, pb_hi, u0, inv_c1, inv_1mpm, idle_unit, eng, mg, bat):
     """ECMS in a traction phase: (shaft power [W] the M/G delivers (< 0: takes) with the engine
     running, share w [-] of the phase run pure electric instead).
@@ -303,7 +306,7 @@ def ecms_share(p_shaft, w, cap, s_eq, pb_lo, pb_hi, u0, inv_c1, inv_1mpm, idle_u
     return share, min(max(0.5 + (j_best - j_pe) / (ECMS_TIE_BAND * idle_unit), 0.0), 1.0)
 
 
-@jit
+@jit_inline
 def pump_point(t_t, w_t, y_max, nu_cap, cy_inv, c_tr, c_trl):
     """(engine speed [rad/s], pump torque [N m]) of the converter delivering turbine torque ``t_t``
     at turbine speed ``w_t``, from the inversion tables over y = w_t / sqrt(T_t) (packing); above the

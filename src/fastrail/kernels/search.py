@@ -21,13 +21,17 @@ costs, the acceleration and the cruise up to the slow end not simulated again. A
 need times only (the p_va range, a hybrid's s_cr bisection, Hybrid 2's q bisection) run on
 ``kernels.families.timing_record``: a hybrid's runs as the diesel's, the same trajectory at the
 diesel's cost per step.
+
+A flag passed to a compiled callee is written ``bool(True)``, not ``True``: Numba compiles a callee
+once per literal argument, so a bare constant would compile the whole call tree below it again
+(``_bisect_p`` twice, Hybrid 2's searches a second time).
 """
 
 import math
 
 import numpy as np
 
-from ._jit import jit, jit_inline
+from ._jit import jit
 from .families import timing_record
 from .codes import (
     OK,
@@ -102,13 +106,13 @@ def solve_cruise_end(veh, sec, length, p_va, q, target_t, lim, x=0.0, soc0=0.5):
     return CruiseEnd(SEARCH_OK, best_x, best_t, best_f, n)
 
 
-@jit_inline
+@jit
 def _no_coast_time(veh, sec, length, p_va, q, max_steps):
     r = run(veh, sec, length, p_va, length, q, 0.0, 0.5, max_steps)
     return r.status, r.time_s
 
 
-@jit_inline
+@jit
 def _coast_at_once_time(veh, sec, length, p_va, q, max_steps):
     r = run(veh, sec, length, p_va, 0.0, q, 0.0, 0.5, max_steps)
     return r.status, r.time_s
@@ -163,7 +167,7 @@ def feasible_p_range(veh, sec, length, q, target_t, lim):
     if t_floor <= target_t:
         p_min = p_floor
     else:
-        st, p_min, k = _bisect_p(veh, sec, length, q, target_t, max_steps, p_floor, p_ceil, False,
+        st, p_min, k = _bisect_p(veh, sec, length, q, target_t, max_steps, p_floor, p_ceil, bool(False),
                                  lim.p_tol, lim.max_iter)
         n += k
         if st != OK:
@@ -175,7 +179,7 @@ def feasible_p_range(veh, sec, length, q, target_t, lim):
     if t_c >= target_t:
         p_max = p_ceil
     else:
-        st, p_max, k = _bisect_p(veh, sec, length, q, target_t, max_steps, p_min, p_ceil, True,
+        st, p_max, k = _bisect_p(veh, sec, length, q, target_t, max_steps, p_min, p_ceil, bool(True),
                                  lim.p_tol, lim.max_iter)
         n += k
         if st != OK:
@@ -185,7 +189,7 @@ def feasible_p_range(veh, sec, length, q, target_t, lim):
     return PRange(SEARCH_OK, p_min, p_max, n)
 
 
-@jit_inline
+@jit
 def _balance(status, x, r, n):
     return Balance(status, x, r.time_s, r.cost, r.soc_end, r.recuperated_j, n)
 
@@ -345,7 +349,7 @@ def p_for_time(veh, sec, length, s_cr, q, target_t, lim):
     return Crossing(SEARCH_TIME_JUMP, p, s_cr, r.time_s, r.cost, n)
 
 
-@jit_inline
+@jit
 def _path_point(u, length, p_floor, p_ceil, path):
     """(p_va, s_cr) at u in [0, 2] on a path from the fastest run (u = 0: p_ceil, no coasting) to the
     slowest (u = 2: p_floor, coasting at once). Path 0 first lowers p_va without coasting, then
@@ -416,7 +420,7 @@ def _plan_cost(veh, sec, length, c, q, soc0, balance, lim, soc_goal):
     return Evaluation(cost, c.s_cr_m, bs.x, bs.time_s, bs.soc_end, bs.recuperated_j, n)
 
 
-@jit_inline
+@jit
 def _s_bound(veh, sec, length, p, q, target_t, lim, slow_low):
     """The end of the cruise-end range at desired-speed fraction ``p`` where its time crosses
     ``target_t`` (bisection on s_cr to max(s_cr_tol_m, p_tol x length)); ``slow_low``: the lower
@@ -457,13 +461,13 @@ def optimise_cruise_end(veh, sec, length, q, target_t, soc0, balance, lim, soc_g
     n += 1
     a = 0.0
     if r.status == OK and r.time_s > target_t + t_tol:
-        st, a, k = _s_bound(veh, sec, length, lim.p_ceil, q, target_t, lim, True)
+        st, a, k = _s_bound(veh, sec, length, lim.p_ceil, q, target_t, lim, bool(True))
         n += k
     r = run(veh, sec, length, lim.p_floor, length, q, 0.0, 0.5, max_steps)
     n += 1
     b = length
     if r.status == OK and r.time_s < target_t - t_tol:
-        st, b, k = _s_bound(veh, sec, length, lim.p_floor, q, target_t, lim, False)
+        st, b, k = _s_bound(veh, sec, length, lim.p_floor, q, target_t, lim, bool(False))
         n += k
     if b < a:
         return SearchResult(SEARCH_INFEASIBLE, lim.p_floor, a, 0.0, math.nan, math.inf, soc0, 0.0, n, 0)
@@ -602,16 +606,35 @@ def optimise_section_fallback(veh, sec, length, q, target_t, soc0, balance, lim,
                         n, it)
 
 
-@jit_inline
+@jit
 def _section_cost(r):
     return r.cost if r.status == SEARCH_OK else math.inf
 
 
 @jit
-def optimise_braking(veh, sec, length, target_t, soc0, lim, soc_goal=-1.0):
+def _hybrid_1_at(veh, sec, length, q, target_t, soc0, lim, soc_goal, fallback):
+    # fallback None: a compile-time choice (Numba prunes a branch on an argument typed None), so a
+    # caller that never needs the fallbacks never compiles them
+    if fallback is None:
+        return optimise_section_paper(veh, sec, length, q, target_t, soc0, bool(True), lim, soc_goal)
+    return optimise_section(veh, sec, length, q, target_t, soc0, bool(True), lim, soc_goal)
+
+
+@jit
+def _needs_fallback(r, fallback):
+    return fallback is None and r.status == SEARCH_NO_CANDIDATE
+
+
+@jit
+def optimise_braking(veh, sec, length, target_t, soc0, lim, soc_goal=-1.0, fallback=True):
     """Hybrid 2 (paper eq. 11): golden-section search on the braking-force factor q (to a bracket of
     ``lim.q_tol``) around the Hybrid 1 problem (``optimise_section`` with p_va up to 1). q runs from
     the gentlest braking that still meets the time (``lim.p_floor`` its floor too) to 1.
+
+    ``fallback=None`` runs the paper's search alone at every q and returns ``SEARCH_NO_CANDIDATE`` as
+    soon as one q has no candidate; the caller then runs it again with the fallbacks (``fallback=True``,
+    the default). Where no q needs them both give the same result, bit for bit, and the variant
+    without them compiles in far less time (``solve.sections.optimise_chunk``).
 
     Returns a ``BrakingResult``.
     """
@@ -643,9 +666,11 @@ def optimise_braking(veh, sec, length, target_t, soc0, lim, soc_goal=-1.0):
     a, b = hi, 1.0
     c = b - INV_PHI * (b - a)
     d = a + INV_PHI * (b - a)
-    rc = optimise_section(veh, sec, length, c, target_t, soc0, True, inner, soc_goal)
-    rd = optimise_section(veh, sec, length, d, target_t, soc0, True, inner, soc_goal)
+    rc = _hybrid_1_at(veh, sec, length, c, target_t, soc0, inner, soc_goal, fallback)
+    rd = _hybrid_1_at(veh, sec, length, d, target_t, soc0, inner, soc_goal, fallback)
     n += rc.simulations + rd.simulations
+    if _needs_fallback(rc, fallback) or _needs_fallback(rd, fallback):
+        return BrakingResult(SEARCH_NO_CANDIDATE, 1.0, 1.0, length, 0.0, math.nan, math.inf, soc0, 0.0, n)
     fc = _section_cost(rc)
     fd = _section_cost(rd)
     it = 0
@@ -654,18 +679,24 @@ def optimise_braking(veh, sec, length, target_t, soc0, lim, soc_goal=-1.0):
         if fc <= fd:
             b, d, fd, rd = d, c, fc, rc
             c = b - INV_PHI * (b - a)
-            rc = optimise_section(veh, sec, length, c, target_t, soc0, True, inner, soc_goal)
+            rc = _hybrid_1_at(veh, sec, length, c, target_t, soc0, inner, soc_goal, fallback)
             n += rc.simulations
+            if _needs_fallback(rc, fallback):
+                return BrakingResult(SEARCH_NO_CANDIDATE, 1.0, 1.0, length, 0.0, math.nan, math.inf, soc0, 0.0, n)
             fc = _section_cost(rc)
         else:
             a, c, fc, rc = c, d, fd, rd
             d = a + INV_PHI * (b - a)
-            rd = optimise_section(veh, sec, length, d, target_t, soc0, True, inner, soc_goal)
+            rd = _hybrid_1_at(veh, sec, length, d, target_t, soc0, inner, soc_goal, fallback)
             n += rd.simulations
+            if _needs_fallback(rd, fallback):
+                return BrakingResult(SEARCH_NO_CANDIDATE, 1.0, 1.0, length, 0.0, math.nan, math.inf, soc0, 0.0, n)
             fd = _section_cost(rd)
     # q = 1 (full braking, Hybrid 1) is a candidate too: the search never does worse than it
-    r1 = optimise_section(veh, sec, length, 1.0, target_t, soc0, True, inner, soc_goal)
+    r1 = _hybrid_1_at(veh, sec, length, 1.0, target_t, soc0, inner, soc_goal, fallback)
     n += r1.simulations
+    if _needs_fallback(r1, fallback):
+        return BrakingResult(SEARCH_NO_CANDIDATE, 1.0, 1.0, length, 0.0, math.nan, math.inf, soc0, 0.0, n)
     q_best, r, f_best = 1.0, r1, _section_cost(r1)
     if fc < f_best:
         q_best, r, f_best = c, rc, fc

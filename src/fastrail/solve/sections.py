@@ -203,7 +203,11 @@ def optimise_chunk(vehicle, sections, targets, q, braking, settings, soc0=None, 
     for sec, target in zip(sections, targets):
         psec, lim = packed_section(sec, vehicle, settings.plan, q), pack_limits(settings, max_steps_for(sec))
         if braking:
-            r = optimise_braking(veh, psec, sec.length_m, target, soc0, lim, goal)
+            # the paper's search alone at every q first (fallback None), and again with the fallbacks only
+            # where one q met the time with no candidate: a line that never needs them never compiles them
+            r = optimise_braking(veh, psec, sec.length_m, target, soc0, lim, goal, None)
+            if r.status == SEARCH_NO_CANDIDATE:
+                r = optimise_braking(veh, psec, sec.length_m, target, soc0, lim, goal, True)
             q_opt = r.q
         else:
             # the paper's search, and the fallbacks only where it meets the time with no candidate: called
