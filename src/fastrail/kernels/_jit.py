@@ -46,8 +46,9 @@ def cache_is_cold():
 
 jit = numba.njit(cache=True, fastmath=False, error_model="numpy", boundscheck=BOUNDSCHECK, nogil=True)
 
-# The larger branchy helpers of every step (kernels.powertrain: shift, pump_point, the hybrid's split;
-# the braking-curve crossings): copied into their caller at the Numba IR level. Every other helper is
+# The larger branchy helpers of every step (kernels.powertrain: shift, pump_point, the hybrid's split)
+# and the braking-curve helpers (kernels.braking, kernels.coasting: as plain functions the curve and eco
+# journeys were 1.1-1.7x slower): copied into their caller at the Numba IR level. Every other helper is
 # a plain ``jit`` function, linked into its caller and inlined there by LLVM, and compiled once
 # instead of once per call site. Copying all of them made the step loop's IR so long that its SSA
 # reconstruction, typing and lowering took most of a first run (cold bench_interface: 234 s, now

@@ -76,14 +76,14 @@ def _curve_parts_compiled(sec):
         return lambda sec: (sec.v_start_m_s, sec.v_start_m_s, sec.v_start_m_s, sec.v_start_m_s)
 
 
-@jit
+@jit_inline
 def decel_m_s2(v, f_cap, p_cap, q, f_grad, cos_g, rc, rl, rq, inv_meff):
     """Deceleration the law gives at speed ``v`` on a gradient of force ``f_grad`` (> 0 uphill)."""
     f_b = f_cap if v * f_cap <= p_cap else p_cap / v
     return (q * f_b + rc * cos_g + rl * v + rq * v * v + f_grad) * inv_meff
 
 
-@jit
+@jit_inline
 def _limit_at(x, lim_x, lim_v):
     i = 0
     while i + 1 < lim_x.shape[0] and lim_x[i + 1] <= x:
@@ -179,7 +179,7 @@ def build_curves(sec, q, meff, mass_g, rc, rl, rq):
     return int(law[ERR_STATUS])
 
 
-@jit
+@jit_inline
 def ensure_curves(sec, q, meff, mass_g, rc, rl, rq):
     """The curves for this q and body, rebuilt only where the key differs. Returns the build status."""
     law = curve_parts(sec)[3]
@@ -189,7 +189,7 @@ def ensure_curves(sec, q, meff, mass_g, rc, rl, rq):
     return build_curves(sec, q, meff, mass_g, rc, rl, rq)
 
 
-@jit
+@jit_inline
 def curve_w(s, xj, cw, off, n, inv_h):
     """v^2 of the curve of the target at ``xj`` at position ``s`` (NO_CURVE_W before its start)."""
     kf = (xj - s) * inv_h
@@ -257,7 +257,7 @@ def curve_crossing(s, v, a, tau_max, xj, vj, cw, off, n, h, inv_h):
     return np.inf
 
 
-@jit
+@jit_inline
 def time_to_distance(v, a, d):
     """Smallest tau >= 0 with v tau + a tau^2 / 2 = d, 0 for d <= 0, inf if never reached."""
     if d <= 0.0:

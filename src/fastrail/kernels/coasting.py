@@ -17,7 +17,7 @@ method's loops carry no coasting code. The curves depend on the body only
 
 from numba.extending import overload
 
-from ._jit import jit
+from ._jit import jit, jit_inline
 from .braking import BUILD_OK, LAW_STEP, LAW_V_TOP, integrate_curve, section_parts
 from .section_records import METHOD_ECO, method_of_type, uses_coast
 
@@ -77,7 +77,7 @@ def ensure_coast(sec, meff, mass_g, rc, rl, rq):
     return _ensure_coast(sec, meff, mass_g, rc, rl, rq)
 
 
-@jit
+@jit_inline
 def _ensure_coast(sec, meff, mass_g, rc, rl, rq):
     key = sec.coast_key
     if key[CK_MEFF] == meff and key[CK_MASS_G] == mass_g and key[CK_RC] == rc and key[CK_RL] == rl \
