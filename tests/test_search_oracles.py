@@ -38,11 +38,13 @@ from fastrail.kernels.codes import (
 from fastrail.kernels.pack import max_steps_for, pack_limits, pack_section, pack_vehicle
 from fastrail.kernels.search import (
     balance_soc,
+    balance_soc_within,
     feasible_p_range,
     fuel_at,
     optimise_braking,
     optimise_section,
     solve_cruise_end,
+    solve_cruise_end_within,
 )
 from fastrail.kernels.section import NO_COAST, run
 from fastrail.track import KMH
@@ -214,6 +216,60 @@ def test_solve_cruise_end_outside_the_reachable_times(vehicle, where, p_va):
     assert ce.s_cr_m == c.length and ce.simulations == 1
 
 
+@pytest.mark.parametrize("vehicle, where, p_va, share", [
+    ("vt642", 0, 0.6, 0.3), ("vt642", 8, 0.8, 0.7), ("simple-regen", 14, 0.7, 0.8), ("hybrid", 1, 0.8, 0.4),
+])
+def test_solve_cruise_end_within_a_bracket(vehicle, where, p_va, share):
+    """Given a bracket of the root (the golden section's neighbours), the search meets the target
+    to t_tol like the search over [0, length], at the root to the same tolerance, and in fewer runs
+    where the bracket is narrow; given one that misses the root (on either side), it finds what the
+    whole-range search finds, bit for bit; outside the reachable times it says so as that search does."""
+    c = case(vehicle, where)
+    t_fast, t_slow = c.no_coast_time(p_va), c.coast_at_once_time(p_va)
+    target = t_fast + share * (t_slow - t_fast)
+    x = 0.6 if vehicle == "hybrid" else 0.0
+    cold = solve_cruise_end(c.veh, c.sec, c.length, p_va, 1.0, target, c.lim, x, c.soc0)
+    root = c.cruise_end(p_va, target)
+    tol = SLOPE_MARGIN * S.time_tol_s / abs(c.time_slope(p_va, root)) + S.s_cr_tol_m
+    for lo, hi in ((root - 30.0, root + 40.0), (root - 0.5, root + 0.5), (0.0, root + 5.0), (root - 5.0, c.length)):
+        ce = solve_cruise_end_within(c.veh, c.sec, c.length, p_va, 1.0, target, c.lim, x, c.soc0,
+                                     max(lo, 0.0), min(hi, c.length))
+        assert ce.status == SEARCH_OK and abs(ce.time_s - target) <= S.time_tol_s
+        assert (ce.time_s, ce.cost) == (c.run(p_va, ce.s_cr_m, 1.0, x).time_s, c.run(p_va, ce.s_cr_m, 1.0, x).cost)
+        assert abs(ce.s_cr_m - root) <= tol
+        if hi - lo <= 100.0:
+            assert ce.simulations < cold.simulations, (lo, hi)
+    for lo, hi in ((root + 20.0, root + 60.0), (root - 60.0, root - 20.0), (root + 1.0, root + 1.0)):
+        ce = solve_cruise_end_within(c.veh, c.sec, c.length, p_va, 1.0, target, c.lim, x, c.soc0, lo, hi)
+        assert ce[:4] == cold[:4] and ce.simulations > cold.simulations
+    for target, status in ((t_fast - 1.0, SEARCH_INFEASIBLE), (t_slow + 1.0, SEARCH_EARLY)):
+        ce = solve_cruise_end_within(c.veh, c.sec, c.length, p_va, 1.0, target, c.lim, x, c.soc0,
+                                     0.25 * c.length, 0.75 * c.length)
+        assert ce.status == status
+
+
+@pytest.mark.parametrize("where, p_va, share, soc0", [(12, 0.7, None, 0.5), (2, 0.8, 0.5, None)])
+def test_balance_soc_within_a_bracket(where, p_va, share, soc0):
+    """Given a bracket of the balancing x, the search balances the SOC to soc_tol at the root (to
+    the same tolerance as ``balance_soc``) in fewer runs; given one that misses it, it finds what
+    ``balance_soc`` finds, bit for bit."""
+    c = case("hybrid", where, soc0)
+    s_cr = NO_COAST if share is None else share * c.length
+    cold = balance_soc(c.veh, c.sec, c.length, p_va, s_cr, 1.0, c.soc0, c.lim)
+    root = c.balanced_x(p_va, s_cr)
+    tol = SLOPE_MARGIN * S.soc_tol / abs(c.soc_slope(p_va, s_cr, root)) + c.lim.x_tol
+    for lo, hi in ((root - 0.02, root + 0.02), (root - 0.1, root + 0.01)):
+        b = balance_soc_within(c.veh, c.sec, c.length, p_va, s_cr, 1.0, c.soc0, c.lim, -1.0, lo, hi)
+        assert b.status == SEARCH_OK and abs(b.soc_end - c.soc0) <= S.soc_tol
+        r = c.run(p_va, s_cr, 1.0, b.x)
+        assert (b.soc_end, b.cost, b.time_s) == (r.soc_end, r.cost, r.time_s)
+        assert abs(b.x - root) <= tol
+        assert b.simulations < cold.simulations
+    for lo, hi in ((root + 0.05, root + 0.1), (root - 0.1, root - 0.05)):
+        b = balance_soc_within(c.veh, c.sec, c.length, p_va, s_cr, 1.0, c.soc0, c.lim, -1.0, lo, hi)
+        assert b[:6] == cold[:6] and b.simulations > cold.simulations
+
+
 @pytest.mark.parametrize("vehicle, where, p_va", [("hybrid", "short", 0.5), ("vt642", 0, 0.7)])
 def test_time_is_continuous_in_s_cr_where_the_departure_acceleration_ends(vehicle, where, p_va):
     """The departure acceleration runs to v_d even past s_cr; reached there, the train coasts at once.
@@ -315,15 +371,20 @@ def test_optimise_section_finds_the_brute_force_minimum(vehicle, where, factor, 
     assert abs(r.time_s - target) <= S.time_tol_s
     if balance:
         assert abs(r.soc_end - c.soc0) <= S.soc_tol
-    # fuel_at is the evaluation the golden section minimises: the same numbers at the same p_va
-    e = fuel_at(c.veh, c.sec, c.length, r.p_va, 1.0, target, c.soc0, balance, c.lim)
-    assert (e.cost, e.s_cr_m, e.x) == (r.cost, r.s_cr_m, r.x)
+    # the record is the run of its plan, bit for bit
+    rr = c.run(r.p_va, r.s_cr_m, 1.0, r.x)
+    assert (rr.time_s, rr.cost, rr.soc_end) == (r.time_s, r.cost, r.soc_end)
 
     grid, costs, best = brute_force_optimum(vehicle, where, factor, balance)
     assert np.isfinite(costs).all() and best.success
     exact, s_cr, x = c.plan(r.p_va, target, balance)
     slack = c.cost_slack(r.p_va, s_cr, x, balance)
     assert abs(r.cost - exact) <= slack + ROUNDING * exact
+    # fuel_at is the evaluation the golden section minimises; at the same p_va over the whole s_cr
+    # (and x) range it finds another root (the search's brackets come from its neighbours), both
+    # within the slack of the exact plan
+    e = fuel_at(c.veh, c.sec, c.length, r.p_va, 1.0, target, c.soc0, balance, c.lim)
+    assert abs(e.cost - exact) <= slack + ROUNDING * exact
     oracle = min(costs.min(), best.fun)
     bracket = SLOPE_MARGIN * grid_slope(grid, costs, r.p_va) * S.p_tol
     # the golden section compares evaluations that are each off by up to the slack: it cannot rank two

@@ -22,6 +22,16 @@ need times only (the p_va range, a hybrid's s_cr bisection, Hybrid 2's q bisecti
 ``kernels.families.timing_record``: a hybrid's runs as the diesel's, the same trajectory at the
 diesel's cost per step.
 
+And each point of the golden section on p_va starts from its neighbours: s_cr falls as p_va grows,
+so the cruise ends of the nearest evaluated points to either side bracket the new one's, and x
+(a hybrid's balance) lies near theirs. ``solve_cruise_end_within`` bisects that bracket (the
+paper's bisection, on a bracket often ~1 % of the subsection, its runs going on from near the
+cruise end), ``balance_soc_within`` runs the false position of ``balance_soc`` on it (~3 runs
+instead of ~6); both check the bracket with its end runs and search the whole range where it is
+wrong. They find another root than the whole-range search, within the same
+tolerances (``t_tol``, ``soc_tol``); an end of the final p_va bracket that was a point of the
+search is not evaluated again. ``bench/bench_search.py`` counts the steps of all three forms.
+
 A flag passed to a compiled callee is written ``bool(True)``, not ``True``: Numba compiles a callee
 once per literal argument, so a bare constant would compile the whole call tree below it again
 (``_bisect_p`` twice, Hybrid 2's searches a second time).
@@ -79,10 +89,16 @@ def solve_cruise_end(veh, sec, length, p_va, q, target_t, lim, x=0.0, soc0=0.5):
         return CruiseEnd(SEARCH_SIM_FAILED, 0.0, r.time_s, r.cost, 2)
     if r.time_s < target_t - t_tol:
         return CruiseEnd(SEARCH_EARLY, 0.0, r.time_s, r.cost, 2)
-    lo = 0.0  # slow side: time >= target
-    hi = length  # fast side: time <= target
-    best_x, best_t, best_f = 0.0, r.time_s, r.cost
-    n = 2
+    return _bisect_cruise_end(veh, sec, length, p_va, q, target_t, lim, x, soc0, 0.0, length, r.time_s, r.cost, 2,
+                              at_lo, trial)
+
+
+@jit
+def _bisect_cruise_end(veh, sec, length, p_va, q, target_t, lim, x, soc0, lo, hi, t_lo, cost_lo, n, at_lo, trial):
+    """``solve_cruise_end``'s bisection on [lo, hi] (the time at ``lo`` is ``t_lo`` >= the target, with
+    ``cost_lo`` and its state in ``at_lo``; at ``hi`` <= the target) after ``n`` runs."""
+    max_steps, t_tol = lim.max_steps, lim.t_tol
+    best_x, best_t, best_f = lo, t_lo, cost_lo
     for _ in range(lim.max_iter):
         mid = 0.5 * (lo + hi)
         r = run_from(veh, sec, length, p_va, mid, q, x, soc0, max_steps, at_lo, trial)
@@ -104,6 +120,43 @@ def solve_cruise_end(veh, sec, length, p_va, q, target_t, lim, x=0.0, soc0=0.5):
         # the bracket closed on a jump of the time (or the iterations ran out): not met
         return CruiseEnd(SEARCH_TIME_JUMP, best_x, best_t, best_f, n)
     return CruiseEnd(SEARCH_OK, best_x, best_t, best_f, n)
+
+
+@jit
+def solve_cruise_end_within(veh, sec, length, p_va, q, target_t, lim, x, soc0, s_lo, s_hi):
+    """:func:`solve_cruise_end` where the cruise end is known to lie in [``s_lo``, ``s_hi``] (the
+    golden section's neighbours: s_cr falls as p_va grows): the run at ``s_lo`` from departure, the
+    run at ``s_hi`` from its state, then the same bisection on the bracket, every run going on from
+    the state at its slow end -- the bracket is narrow, and its runs start near the cruise end.
+
+    The bracket is checked, not trusted: where a run shows the root outside it (time not monotone,
+    or a bound from a failed neighbour), where the time jumps inside it, or where a run fails, the
+    search is :func:`solve_cruise_end`'s on the whole range. Another root than that search's,
+    within the same ``lim.t_tol``. Returns a ``CruiseEnd``; its ``simulations`` count both.
+    """
+    if s_lo <= 0.0 and s_hi >= length:
+        return solve_cruise_end(veh, sec, length, p_va, q, target_t, lim, x, soc0)
+    max_steps, t_tol = lim.max_steps, lim.t_tol
+    at_lo = np.zeros((1, STATE_SIZE))  # zeros: no state yet
+    trial = np.zeros((1, STATE_SIZE))
+    r = run_from(veh, sec, length, p_va, s_lo, q, x, soc0, max_steps, trial, at_lo)
+    n = 1
+    if r.status == OK and abs(r.time_s - target_t) <= t_tol:
+        return CruiseEnd(SEARCH_OK, s_lo, r.time_s, r.cost, n)
+    if r.status == OK and r.time_s > target_t and s_hi > s_lo:
+        t_lo, cost_lo = r.time_s, r.cost
+        r = run_from(veh, sec, length, p_va, s_hi, q, x, soc0, max_steps, at_lo, trial)
+        n += 1
+        if r.status == OK and abs(r.time_s - target_t) <= t_tol:
+            return CruiseEnd(SEARCH_OK, s_hi, r.time_s, r.cost, n)
+        if r.status == OK and r.time_s < target_t:
+            ce = _bisect_cruise_end(veh, sec, length, p_va, q, target_t, lim, x, soc0, s_lo, s_hi, t_lo, cost_lo, n,
+                                    at_lo, trial)
+            if ce.status == SEARCH_OK:
+                return ce
+            n = ce.simulations
+    ce = solve_cruise_end(veh, sec, length, p_va, q, target_t, lim, x, soc0)
+    return CruiseEnd(ce.status, ce.s_cr_m, ce.time_s, ce.cost, ce.simulations + n)
 
 
 @jit
@@ -237,18 +290,25 @@ def balance_soc(veh, sec, length, p_va, s_cr, q, soc0, lim, soc_goal=-1.0):
         return _balance(SEARCH_OK, 1.0, r, 2)
     else:
         hi, f_hi = 1.0, r.soc_end - goal
+    return _balance_between(veh, sec, length, p_va, s_cr, q, soc0, lim, goal, lo, f_lo, hi, f_hi, r, n)
+
+
+@jit
+def _balance_between(veh, sec, length, p_va, s_cr, q, soc0, lim, goal, lo, f_lo, hi, f_hi, r, n):
+    """``balance_soc``'s root search on a bracket [lo, hi] of x with f = SOC(end) - goal > 0 at lo
+    and < 0 at hi, after ``n`` simulations (``r``: the last)."""
     side = 0
     x = 0.0
     for _ in range(lim.max_iter):
         x = (lo * f_hi - hi * f_lo) / (f_hi - f_lo)
         if not (lo < x < hi):
             x = 0.5 * (lo + hi)
-        r = run(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps)
+        r = run(veh, sec, length, p_va, s_cr, q, x, soc0, lim.max_steps)
         n += 1
         if r.status != OK:
             return _balance(SEARCH_SIM_FAILED, x, r, n)
         f = r.soc_end - goal
-        if abs(f) <= soc_tol or hi - lo <= lim.x_tol:
+        if abs(f) <= lim.soc_tol or hi - lo <= lim.x_tol:
             break
         if f > 0.0:
             lo, f_lo = x, f
@@ -260,27 +320,62 @@ def balance_soc(veh, sec, length, p_va, s_cr, q, soc0, lim, soc_goal=-1.0):
             if side == 1:
                 f_lo *= 0.5
             side = 1
-    if abs(r.soc_end - goal) > soc_tol:
+    if abs(r.soc_end - goal) > lim.soc_tol:
         # the bracket closed on a jump of SOC(end) (or the iterations ran out): not balanced
         return _balance(SEARCH_SOC_JUMP, x, r, n)
     return _balance(SEARCH_OK, x, r, n)
 
 
 @jit
-def fuel_at(veh, sec, length, p_va, q, target_t, soc0, balance, lim, soc_goal=-1.0):
+def balance_soc_within(veh, sec, length, p_va, s_cr, q, soc0, lim, soc_goal, x_lo, x_hi):
+    """:func:`balance_soc` where x is expected in [``x_lo``, ``x_hi``] (the golden section's
+    neighbours): the runs at both ends, then the same root search in between -- ~3 simulations
+    instead of ~6. Checked, not trusted: where an end shows the root outside (SOC(end) is monotone
+    in x, x need not be in p_va) or a run fails, :func:`balance_soc` on the whole range. Another
+    root than that search's, within the same ``lim.soc_tol``. Returns a ``Balance``."""
+    if x_lo <= -1.0 and x_hi >= 1.0:
+        return balance_soc(veh, sec, length, p_va, s_cr, q, soc0, lim, soc_goal)
+    goal = soc0 if soc_goal < 0.0 else soc_goal
+    soc_tol = lim.soc_tol
+    x_lo, x_hi = max(x_lo, -1.0), min(x_hi, X_MAX)
+    r = run(veh, sec, length, p_va, s_cr, q, x_lo, soc0, lim.max_steps)
+    n = 1
+    if r.status == OK and abs(r.soc_end - goal) <= soc_tol:
+        return _balance(SEARCH_OK, x_lo, r, n)
+    if r.status == OK and r.soc_end > goal and x_hi > x_lo:
+        f_lo = r.soc_end - goal
+        r = run(veh, sec, length, p_va, s_cr, q, x_hi, soc0, lim.max_steps)
+        n += 1
+        if r.status == OK and abs(r.soc_end - goal) <= soc_tol:
+            return _balance(SEARCH_OK, x_hi, r, n)
+        if r.status == OK and r.soc_end < goal:
+            bs = _balance_between(veh, sec, length, p_va, s_cr, q, soc0, lim, goal, x_lo, f_lo, x_hi,
+                                  r.soc_end - goal, r, n)
+            if bs.status == SEARCH_OK:
+                return bs
+            n = bs.simulations
+    bs = balance_soc(veh, sec, length, p_va, s_cr, q, soc0, lim, soc_goal)
+    return Balance(bs.status, bs.x, bs.time_s, bs.cost, bs.soc_end, bs.recuperated_j, bs.simulations + n)
+
+
+@jit
+def fuel_at(veh, sec, length, p_va, q, target_t, soc0, balance, lim, soc_goal=-1.0, s_lo=0.0, s_hi=math.inf,
+            x_lo=-1.0, x_hi=X_MAX):
     """Fuel with s_cr solved for the target time and, for a hybrid (``balance``), x for the SOC
     balance; cost inf where either cannot be met. Returns an ``Evaluation``; without ``balance``
-    x = 0 and (soc_end, recuperated) = (soc0, 0)."""
+    x = 0 and (soc_end, recuperated) = (soc0, 0). [``s_lo``, ``s_hi``] and [``x_lo``, ``x_hi``]:
+    where the cruise end and x are expected (:func:`solve_cruise_end_within`,
+    :func:`balance_soc_within`; the defaults: anywhere)."""
     if balance:
         # the time alone decides s_cr, and the cost comes from balance_soc: a hybrid's runs as the diesel's
-        ce = solve_cruise_end(timing_record(veh), sec, length, p_va, q, target_t, lim, 0.0, soc0)
+        ce = solve_cruise_end_within(timing_record(veh), sec, length, p_va, q, target_t, lim, 0.0, soc0, s_lo, s_hi)
     else:
-        ce = solve_cruise_end(veh, sec, length, p_va, q, target_t, lim, 0.0, soc0)
+        ce = solve_cruise_end_within(veh, sec, length, p_va, q, target_t, lim, 0.0, soc0, s_lo, s_hi)
     if ce.status != SEARCH_OK:
         return Evaluation(math.inf, ce.s_cr_m, 0.0, ce.time_s, soc0, 0.0, ce.simulations)
     if not balance:
         return Evaluation(ce.cost, ce.s_cr_m, 0.0, ce.time_s, soc0, 0.0, ce.simulations)
-    bs = balance_soc(veh, sec, length, p_va, ce.s_cr_m, q, soc0, lim, soc_goal)
+    bs = balance_soc_within(veh, sec, length, p_va, ce.s_cr_m, q, soc0, lim, soc_goal, x_lo, x_hi)
     n = ce.simulations + bs.simulations
     if bs.status != SEARCH_OK:
         return Evaluation(math.inf, ce.s_cr_m, bs.x, bs.time_s, bs.soc_end, bs.recuperated_j, n)
@@ -525,6 +620,27 @@ def optimise_section(veh, sec, length, q, target_t, soc0, balance, lim, soc_goal
     return optimise_section_fallback(veh, sec, length, q, target_t, soc0, balance, lim, soc_goal, r)
 
 
+X_MARGIN = 0.02  # [-] the x bracket beyond its neighbours' x (x need not be monotone in p_va)
+
+
+@jit
+def _fuel_between(veh, sec, length, p, q, target_t, soc0, balance, lim, soc_goal, left, right):
+    """``fuel_at`` at p between two evaluated neighbours (``Evaluation``s; cost inf: failed or none
+    yet): s_cr falls as p_va grows, so the left one's cruise end bounds p's from above and the right
+    one's from below; x within ``X_MARGIN`` of theirs. Both bounds are checked by the searches."""
+    lk, rk = math.isfinite(left.cost), math.isfinite(right.cost)
+    s_hi = left.s_cr_m if lk else length
+    s_lo = right.s_cr_m if rk else 0.0
+    x_lo, x_hi = -1.0, X_MAX
+    if lk and rk:
+        x_lo, x_hi = min(left.x, right.x) - X_MARGIN, max(left.x, right.x) + X_MARGIN
+    elif lk:
+        x_lo, x_hi = left.x - X_MARGIN, left.x + X_MARGIN
+    elif rk:
+        x_lo, x_hi = right.x - X_MARGIN, right.x + X_MARGIN
+    return fuel_at(veh, sec, length, p, q, target_t, soc0, balance, lim, soc_goal, s_lo, s_hi, x_lo, x_hi)
+
+
 @jit
 def optimise_section_paper(veh, sec, length, q, target_t, soc0, balance, lim, soc_goal=-1.0):
     """The paper's search of :func:`optimise_section` alone; ``SEARCH_NO_CANDIDATE`` where none of its
@@ -534,34 +650,43 @@ def optimise_section_paper(veh, sec, length, q, target_t, soc0, balance, lim, so
     if pr.status != SEARCH_OK:
         return SearchResult(pr.status, pr.p_min, length, 0.0, math.nan, math.nan, soc0, 0.0, n, 0)
     a, b = pr.p_min, pr.p_max
+    # evaluations at the bracket ends (none yet: simulations 0) and at c, d; each new point is
+    # evaluated between its neighbours (_fuel_between)
+    ea = eb = Evaluation(math.inf, math.nan, math.nan, math.nan, soc0, 0.0, 0)
     c = b - INV_PHI * (b - a)
     d = a + INV_PHI * (b - a)
-    ec = fuel_at(veh, sec, length, c, q, target_t, soc0, balance, lim, soc_goal)
+    ec = _fuel_between(veh, sec, length, c, q, target_t, soc0, balance, lim, soc_goal, ea, eb)
     n += ec.simulations
-    ed = fuel_at(veh, sec, length, d, q, target_t, soc0, balance, lim, soc_goal)
+    ed = _fuel_between(veh, sec, length, d, q, target_t, soc0, balance, lim, soc_goal, ec, eb)
     n += ed.simulations
     it = 0
     while b - a > lim.p_tol and it < lim.max_iter:
         it += 1
         if ec.cost <= ed.cost:
-            b, d, ed = d, c, ec
+            b, eb, d, ed = d, ed, c, ec
             c = b - INV_PHI * (b - a)
-            ec = fuel_at(veh, sec, length, c, q, target_t, soc0, balance, lim, soc_goal)
+            ec = _fuel_between(veh, sec, length, c, q, target_t, soc0, balance, lim, soc_goal, ea, ed)
             n += ec.simulations
         else:
-            a, c, ec = c, d, ed
+            a, ea, c, ec = c, ec, d, ed
             d = a + INV_PHI * (b - a)
-            ed = fuel_at(veh, sec, length, d, q, target_t, soc0, balance, lim, soc_goal)
+            ed = _fuel_between(veh, sec, length, d, q, target_t, soc0, balance, lim, soc_goal, ec, eb)
             n += ed.simulations
-    # the bracket ends are evaluated too: the optimum may sit on a bound (e.g. p_max)
+    # the bracket ends are evaluated too: the optimum may sit on a bound (e.g. p_max); an end that
+    # was a point of the search has its evaluation already
     p, best = c, ec
     if ed.cost < best.cost:
         p, best = d, ed
-    for p_end in (a, b):
-        e = fuel_at(veh, sec, length, p_end, q, target_t, soc0, balance, lim, soc_goal)
-        n += e.simulations
-        if e.cost < best.cost:
-            p, best = p_end, e
+    if ea.simulations == 0:
+        ea = _fuel_between(veh, sec, length, a, q, target_t, soc0, balance, lim, soc_goal, ea, ec)
+        n += ea.simulations
+    if ea.cost < best.cost:
+        p, best = a, ea
+    if eb.simulations == 0:
+        eb = _fuel_between(veh, sec, length, b, q, target_t, soc0, balance, lim, soc_goal, ed, eb)
+        n += eb.simulations
+    if eb.cost < best.cost:
+        p, best = b, eb
     if math.isfinite(best.cost):
         return SearchResult(SEARCH_OK, p, best.s_cr_m, best.x, best.time_s, best.cost, best.soc_end,
                             best.recuperated_j, n, it)
