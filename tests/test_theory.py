@@ -69,10 +69,13 @@ def test_optimal_coast_to_brake_speed(length, reserve):
     """
     veh = simple_vehicle(regen_fraction=0.0, power_max_w=2e6, speed_max_m_s=60.0)
     trk = line(length, 250.0)
-    res = fastrail.optimise(veh, trk, reserve=reserve, n_jobs=1,
-                            settings=fastrail.SearchSettings(p_tol=1e-6)).sections[0]
+    settings = fastrail.SearchSettings(p_tol=1e-6)
+    res = fastrail.optimise(veh, trk, reserve=reserve, n_jobs=1, settings=settings).sections[0]
     v_hold = res.p_va * veh.speed_max_m_s
-    assert v_hold < 0.999 * veh.speed_max_m_s  # interior optimum
+    # interior optimum: not the speed cap (p_va = 1) to the golden section's resolution. At 5 % the
+    # optimal hold is 59.9 m/s of 60 (p_va 0.9989-0.9991 by the search's roots): a fixed 0.999 would
+    # decide on the last digits of the cruise-end roots, not on the optimum
+    assert res.p_va < 1.0 - 100 * settings.p_tol
     assert np.sum(res.trajectory.regime == fastrail.kernels.codes.CRUISE) >= 20  # a real hold phase
     A, B, C = veh.davis_a_n, veh.davis_b_n_s_m, veh.davis_c_n_s2_m2
     u_theory = v_hold**2 * (B + 2 * C * v_hold) / (A + 2 * B * v_hold + 3 * C * v_hold**2)

@@ -131,6 +131,7 @@ def _layout(kind):
             ]),
             ("drive shaft and transmission (engine and M/G -> wheel)", [
                 ("engine_to_shaft", "in", "engine work to the drive shaft"),
+                ("wheel_to_mg_in_traction", "in", "from the wheels to the M/G in steps that also hold traction"),
                 _role(_MG_OUT, "in"), _role(_MG_IN, "out"),
                 ("clutch_c2_loss", "loss", "clutch C2 (M/G)"),
             ] + _GEARS),
@@ -139,7 +140,8 @@ def _layout(kind):
                 _FRICTION_BRAKE[0],
                 ("engine_to_shaft_braking", "in", "engine work to the drive shaft while braking"),
                 _FRICTION_BRAKE[1],
-                ("braking_with_traction", "loss", "braking in traction steps (friction + M/G, not separable)"),
+                ("braking_with_traction", "loss", "braking in traction steps: friction brake, gearbox and axle"),
+                ("wheel_to_mg_in_traction", "out", "to the M/G in steps that also hold traction (its gearbox input)"),
                 ("axle_loss_braking", "loss", "axle gear (recuperation)"),
                 ("gearbox_loss_braking", "loss", "gearbox (recuperation)"),
                 ("clutch_c2_loss_braking", "loss", "clutch C2 (recuperation)"),
@@ -441,8 +443,9 @@ def section_flow(section, vehicle, title=None):
         q.update(_hydro(traj, _diesel(vehicle), None))
     elif kind == "hybrid":
         q.update(_hydro(traj, vehicle.as_diesel(), vehicle))
-        # a step that holds traction and braking (a cruise onto a descent) keeps one net M/G flow: its
-        # recuperation stays in the net flows of the traction and electric blocks; the result has it
+        # a step that holds traction and braking (a cruise onto a descent or into a limit drop's braking)
+        # keeps one net M/G flow: where it generates, the account takes it from the wheels' braking work
+        # (_hydro), and the electric block has it in the M/G's net flow; the result has it as recuperated
         q["recuperated_with_traction"] = float(section.recuperated_j) - q["recuperated"]
     elif kind == "simple":
         q.update(_simple(traj, vehicle))
@@ -525,6 +528,11 @@ def _hydro(traj, diesel, hybrid):
     c2_loss = (1.0 - c2) * e_plus + (1.0 / c2 - 1.0) * e_minus
     # gearbox input from the drive shaft (traction) and from the wheels (braking: reversed)
     shaft_net = e_out + c2 * e_plus - e_minus / c2
+    # a step that holds traction and braking (a cruise into a limit drop's braking) keeps one net M/G
+    # point: where it generates, what it takes comes from the wheels' braking work, not from the shaft
+    braking_in_traction = (wt > 0.0) & (wb > 0.0) & (e_minus > 0.0)
+    from_wheels = np.where(braking_in_traction, e_minus / c2, 0.0)
+    shaft_net = shaft_net + from_wheels
     ratios = np.asarray(gb.ratios)
     kw = diesel.axle_ratio * ratios / diesel.wheel_radius_m
     eta_g = np.asarray(gb.efficiencies)
@@ -556,7 +564,7 @@ def _hydro(traj, diesel, hybrid):
     # braking: the M/G's share of the braking work F ds (kernel: power at the mean speed through axle and
     # gear in the recuperation gear) -- the rest is the friction brake
     g_rec = _recuperation_gear(traj, hybrid, kw, eta_g * eta_a, v_mean)
-    rec_in = np.where(braking, e_minus / c2 - e_out, 0.0)  # gearbox input from the wheels
+    rec_in = np.where(braking, e_minus / c2 - e_out, 0.0) + from_wheels  # gearbox input from the wheels
     r_wheel = rec_in / (eta_g[g_rec] * eta_a)  # the M/G's share of the braking work at the wheel
     p_batt, p_chem = traj.battery_power_w, traj.chemical_power_w
     q.update({
@@ -565,7 +573,8 @@ def _hydro(traj, diesel, hybrid):
         "shaft_to_mg": float(np.sum(e_minus[~braking])),
         "clutch_c2_loss": float(np.sum(c2_loss[~braking])),
         "friction_brake": float(np.sum(np.where(traction, 0.0, wb - r_wheel))),
-        "braking_with_traction": float(np.sum(wb[traction])),
+        "braking_with_traction": float(np.sum((wb - r_wheel)[traction])),
+        "wheel_to_mg_in_traction": float(np.sum(from_wheels)),
         "axle_loss_braking": float(np.sum(r_wheel * (1.0 - eta_a))),
         "gearbox_loss_braking": float(np.sum(r_wheel * eta_a * (1.0 - eta_g[g_rec]))),
         "clutch_c2_loss_braking": float(np.sum(c2_loss[braking])),

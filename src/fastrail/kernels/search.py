@@ -41,7 +41,9 @@ import math
 
 import numpy as np
 
-from ._jit import jit
+from numba.extending import overload
+
+from ._jit import jit, jit_inline
 from .families import timing_record
 from .codes import (
     OK,
@@ -55,7 +57,8 @@ from .codes import (
     SEARCH_NO_CANDIDATE,
     SEARCH_TIME_JUMP,
 )
-from .params import Balance, BrakingResult, CruiseEnd, Crossing, Evaluation, PRange, SearchLimits, SearchResult
+from .params import (Balance, BrakingResult, CruiseEnd, Crossing, Evaluation, HybridParams, PRange, SearchLimits,
+                     SearchResult)
 from .section import STATE_SIZE, run, run_from
 
 INV_PHI = (math.sqrt(5.0) - 1.0) / 2.0
@@ -89,8 +92,8 @@ def solve_cruise_end(veh, sec, length, p_va, q, target_t, lim, x=0.0, soc0=0.5):
         return CruiseEnd(SEARCH_SIM_FAILED, 0.0, r.time_s, r.cost, 2)
     if r.time_s < target_t - t_tol:
         return CruiseEnd(SEARCH_EARLY, 0.0, r.time_s, r.cost, 2)
-    return _bisect_cruise_end(veh, sec, length, p_va, q, target_t, lim, x, soc0, 0.0, length, r.time_s, r.cost, 2,
-                              at_lo, trial)
+    return _bisect_cruise_end(veh, sec, length, p_va, q, target_t, lim, x, soc0, 0.0, length, r.time_s, r.cost,
+                              int(2), at_lo, trial)
 
 
 @jit
@@ -242,7 +245,7 @@ def feasible_p_range(veh, sec, length, q, target_t, lim):
     return PRange(SEARCH_OK, p_min, p_max, n)
 
 
-@jit
+@jit_inline  # copied into its callers: as a function it compiled once per literal status and count
 def _balance(status, x, r, n):
     return Balance(status, x, r.time_s, r.cost, r.soc_end, r.recuperated_j, n)
 
@@ -358,6 +361,24 @@ def balance_soc_within(veh, sec, length, p_va, s_cr, q, soc0, lim, soc_goal, x_l
     return Balance(bs.status, bs.x, bs.time_s, bs.cost, bs.soc_end, bs.recuperated_j, bs.simulations + n)
 
 
+def _balance_of(veh, sec, length, p_va, s_cr, q, soc0, lim, soc_goal, x_lo, x_hi):
+    """:func:`balance_soc_within` for a record whose runs carry an SOC to balance (a parallel hybrid's);
+    in kernels, for any other record, a ``SEARCH_SIM_FAILED`` that never runs: the Python layer asks
+    a balance of active hybrids alone, and so the diesel and simple families compile no balance."""
+    return balance_soc_within(veh, sec, length, p_va, s_cr, q, soc0, lim, soc_goal, x_lo, x_hi)
+
+
+@overload(_balance_of)
+def _balance_of_compiled(veh, sec, length, p_va, s_cr, q, soc0, lim, soc_goal, x_lo, x_hi):
+    if getattr(veh, "instance_class", None) is HybridParams:
+        def impl(veh, sec, length, p_va, s_cr, q, soc0, lim, soc_goal, x_lo, x_hi):
+            return balance_soc_within(veh, sec, length, p_va, s_cr, q, soc0, lim, soc_goal, x_lo, x_hi)
+    else:
+        def impl(veh, sec, length, p_va, s_cr, q, soc0, lim, soc_goal, x_lo, x_hi):
+            return Balance(SEARCH_SIM_FAILED, x_lo, math.nan, math.inf, soc0, 0.0, 0)
+    return impl
+
+
 @jit
 def fuel_at(veh, sec, length, p_va, q, target_t, soc0, balance, lim, soc_goal=-1.0, s_lo=0.0, s_hi=math.inf,
             x_lo=-1.0, x_hi=X_MAX):
@@ -375,7 +396,7 @@ def fuel_at(veh, sec, length, p_va, q, target_t, soc0, balance, lim, soc_goal=-1
         return Evaluation(math.inf, ce.s_cr_m, 0.0, ce.time_s, soc0, 0.0, ce.simulations)
     if not balance:
         return Evaluation(ce.cost, ce.s_cr_m, 0.0, ce.time_s, soc0, 0.0, ce.simulations)
-    bs = balance_soc_within(veh, sec, length, p_va, ce.s_cr_m, q, soc0, lim, soc_goal, x_lo, x_hi)
+    bs = _balance_of(veh, sec, length, p_va, ce.s_cr_m, q, soc0, lim, soc_goal, x_lo, x_hi)
     n = ce.simulations + bs.simulations
     if bs.status != SEARCH_OK:
         return Evaluation(math.inf, ce.s_cr_m, bs.x, bs.time_s, bs.soc_end, bs.recuperated_j, n)
@@ -509,7 +530,7 @@ def _plan_cost(veh, sec, length, c, q, soc0, balance, lim, soc_goal):
         return Evaluation(math.inf, c.s_cr_m, 0.0, c.time_s, soc0, 0.0, c.simulations)
     if not balance:
         return Evaluation(c.cost, c.s_cr_m, 0.0, c.time_s, soc0, 0.0, c.simulations)
-    bs = balance_soc(veh, sec, length, c.p_va, c.s_cr_m, q, soc0, lim, soc_goal)
+    bs = _balance_of(veh, sec, length, c.p_va, c.s_cr_m, q, soc0, lim, soc_goal, -1.0, X_MAX)  # the whole range
     n = c.simulations + bs.simulations
     cost = bs.cost if bs.status == SEARCH_OK else math.inf
     return Evaluation(cost, c.s_cr_m, bs.x, bs.time_s, bs.soc_end, bs.recuperated_j, n)
