@@ -155,13 +155,15 @@ def test_the_other_runs_balance_within_a_tenth_of_a_percent(case):
         assert abs(resid) <= BALANCE * abs(inputs), (name, resid, inputs)
 
 
-def test_a_hybrid_step_with_traction_and_recuperation_balances():
+@pytest.mark.parametrize("x", [-0.5, 0.0, 0.9])
+def test_a_hybrid_step_with_traction_and_recuperation_balances(x):
     """A step that holds the end of a cruise and the start of a braking (here into the 60 km/h limit at
-    1200 m, braking factor 0.55) keeps one net M/G point; where it generates, its energy comes from the
-    wheels' braking work. The account books it so (the drive shaft was left -1.4 % short before)."""
+    1200 m, braking factor 0.55) keeps one net M/G energy; where it generates, its energy comes from the
+    wheels' braking work. The account books it so (the drive shaft was left -1.4 % short before): exact
+    at x = 0, and with the traction phase's share of the net flow in the residual otherwise."""
     vehicle = fastrail.load_vehicle("vt642-hybrid")
     target = 1.1 * fastrail.time_optimal(vehicle, LINE).sections[0].time_s
-    sec = fastrail.evaluate_section(vehicle, LINE, 0, 0.55, target_time_s=target, x=0.0, q=0.5542)
+    sec = fastrail.evaluate_section(vehicle, LINE, 0, 0.55, target_time_s=target, x=x, q=0.5542)
     tr = sec.trajectory
     both = (tr.traction_force_n > 0.0) & (tr.braking_force_n > 0.0) & (tr.mg_power_w < 0.0)
     assert both.any()  # the case is there

@@ -140,7 +140,9 @@ def _layout(kind):
                 _FRICTION_BRAKE[0],
                 ("engine_to_shaft_braking", "in", "engine work to the drive shaft while braking"),
                 _FRICTION_BRAKE[1],
-                ("braking_with_traction", "loss", "braking in traction steps: friction brake, gearbox and axle"),
+                ("braking_with_traction", "loss",
+                 "braking in traction steps not booked to the M/G: friction brake (and the M/G's share where its "
+                 "net point motors: not separable)"),
                 ("wheel_to_mg_in_traction", "out", "to the M/G in steps that also hold traction (its gearbox input)"),
                 ("axle_loss_braking", "loss", "axle gear (recuperation)"),
                 ("gearbox_loss_braking", "loss", "gearbox (recuperation)"),
@@ -526,13 +528,6 @@ def _hydro(traj, diesel, hybrid):
     else:
         e_plus = e_minus = mg_loss = conv_loss = np.zeros_like(dt)
     c2_loss = (1.0 - c2) * e_plus + (1.0 / c2 - 1.0) * e_minus
-    # gearbox input from the drive shaft (traction) and from the wheels (braking: reversed)
-    shaft_net = e_out + c2 * e_plus - e_minus / c2
-    # a step that holds traction and braking (a cruise into a limit drop's braking) keeps one net M/G
-    # point: where it generates, what it takes comes from the wheels' braking work, not from the shaft
-    braking_in_traction = (wt > 0.0) & (wb > 0.0) & (e_minus > 0.0)
-    from_wheels = np.where(braking_in_traction, e_minus / c2, 0.0)
-    shaft_net = shaft_net + from_wheels
     ratios = np.asarray(gb.ratios)
     kw = diesel.axle_ratio * ratios / diesel.wheel_radius_m
     eta_g = np.asarray(gb.efficiencies)
@@ -540,6 +535,19 @@ def _hydro(traj, diesel, hybrid):
     gear = np.clip(traj.gear - 1, 0, len(ratios) - 1)
     with np.errstate(divide="ignore", invalid="ignore"):
         v_mean = np.where(dt > 0.0, ds / dt, v0)  # the kernel's operating point: the mean speed
+    # gearbox input from the drive shaft (traction) and from the wheels (braking: reversed)
+    shaft_net = e_out + c2 * e_plus - e_minus / c2
+    from_wheels = np.zeros_like(dt)
+    if hybrid is not None:
+        g_rec = _recuperation_gear(traj, hybrid, kw, eta_g * eta_a, v_mean)
+        # a step that holds traction and braking (a cruise into a limit drop's braking) keeps one net M/G
+        # energy: where it generates, what it takes is booked as coming from the wheels' braking work (up
+        # to that work through axle and gearbox), not from the shaft. Exact where the M/G idles in the
+        # traction phase (x = 0); with x != 0 the record cannot split the net flow, and the traction
+        # phase's share shows in the residuals
+        both = (wt > 0.0) & (wb > 0.0) & (e_minus > 0.0)
+        from_wheels = np.where(both, np.minimum(e_minus / c2, wb * eta_g[g_rec] * eta_a), 0.0)
+        shaft_net = shaft_net + from_wheels
     w_t = kw[gear] * v_mean
     slip = traction & (traj.engine_speed_rad_s > w_t * (1.0 + 1e-9) + 1e-12)
     e_gb = np.where(traction, shaft_net, 0.0)
@@ -563,7 +571,6 @@ def _hydro(traj, diesel, hybrid):
         return q
     # braking: the M/G's share of the braking work F ds (kernel: power at the mean speed through axle and
     # gear in the recuperation gear) -- the rest is the friction brake
-    g_rec = _recuperation_gear(traj, hybrid, kw, eta_g * eta_a, v_mean)
     rec_in = np.where(braking, e_minus / c2 - e_out, 0.0) + from_wheels  # gearbox input from the wheels
     r_wheel = rec_in / (eta_g[g_rec] * eta_a)  # the M/G's share of the braking work at the wheel
     p_batt, p_chem = traj.battery_power_w, traj.chemical_power_w

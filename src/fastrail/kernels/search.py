@@ -57,7 +57,7 @@ from .codes import (
     SEARCH_NO_CANDIDATE,
     SEARCH_TIME_JUMP,
 )
-from .params import (Balance, BrakingResult, CruiseEnd, Crossing, Evaluation, HybridParams, PRange, SearchLimits,
+from .params import (Balance, BrakingResult, CruiseEnd, Crossing, DieselParams, Evaluation, PRange, SearchLimits,
                      SearchResult)
 from .section import STATE_SIZE, run, run_from
 
@@ -132,13 +132,14 @@ def solve_cruise_end_within(veh, sec, length, p_va, q, target_t, lim, x, soc0, s
     run at ``s_hi`` from its state, then the same bisection on the bracket, every run going on from
     the state at its slow end -- the bracket is narrow, and its runs start near the cruise end.
 
-    The bracket is checked, not trusted: where a run shows the root outside it (time not monotone,
-    or a bound from a failed neighbour), where the time jumps inside it, or where a run fails, the
-    search is :func:`solve_cruise_end`'s on the whole range. Another root than that search's,
-    within the same ``lim.t_tol``. Returns a ``CruiseEnd``; its ``simulations`` count both.
+    The bracket is checked, not trusted: where a run shows the root outside it (time not monotone in
+    p_va), where the time jumps inside it, or where a run fails, the search is
+    :func:`solve_cruise_end`'s on the whole range. Another root than that search's, within the same
+    ``lim.t_tol``. Returns a ``CruiseEnd``; its ``simulations`` count both.
     """
     if s_lo <= 0.0 and s_hi >= length:
         return solve_cruise_end(veh, sec, length, p_va, q, target_t, lim, x, soc0)
+    s_lo, s_hi = max(s_lo, 0.0), min(s_hi, length)
     max_steps, t_tol = lim.max_steps, lim.t_tol
     at_lo = np.zeros((1, STATE_SIZE))  # zeros: no state yet
     trial = np.zeros((1, STATE_SIZE))
@@ -362,20 +363,21 @@ def balance_soc_within(veh, sec, length, p_va, s_cr, q, soc0, lim, soc_goal, x_l
 
 
 def _balance_of(veh, sec, length, p_va, s_cr, q, soc0, lim, soc_goal, x_lo, x_hi):
-    """:func:`balance_soc_within` for a record whose runs carry an SOC to balance (a parallel hybrid's);
-    in kernels, for any other record, a ``SEARCH_SIM_FAILED`` that never runs: the Python layer asks
-    a balance of active hybrids alone, and so the diesel and simple families compile no balance."""
+    """:func:`balance_soc_within`; in kernels, for the hydro-mechanic diesel's record, a
+    ``SEARCH_SIM_FAILED`` that never runs, so that family compiles no balance: the Python layer asks
+    a balance of active hybrids (``HybridParams``) and, inside Hybrid 2's search on q, of the vehicles
+    with an electric brake (the simple family), never of a diesel (it cannot search q)."""
     return balance_soc_within(veh, sec, length, p_va, s_cr, q, soc0, lim, soc_goal, x_lo, x_hi)
 
 
-@overload(_balance_of)
+@overload(_balance_of, inline="always")  # its one call copied into fuel_at: no kernel of its own
 def _balance_of_compiled(veh, sec, length, p_va, s_cr, q, soc0, lim, soc_goal, x_lo, x_hi):
-    if getattr(veh, "instance_class", None) is HybridParams:
-        def impl(veh, sec, length, p_va, s_cr, q, soc0, lim, soc_goal, x_lo, x_hi):
-            return balance_soc_within(veh, sec, length, p_va, s_cr, q, soc0, lim, soc_goal, x_lo, x_hi)
-    else:
+    if getattr(veh, "instance_class", None) is DieselParams:
         def impl(veh, sec, length, p_va, s_cr, q, soc0, lim, soc_goal, x_lo, x_hi):
             return Balance(SEARCH_SIM_FAILED, x_lo, math.nan, math.inf, soc0, 0.0, 0)
+    else:
+        def impl(veh, sec, length, p_va, s_cr, q, soc0, lim, soc_goal, x_lo, x_hi):
+            return balance_soc_within(veh, sec, length, p_va, s_cr, q, soc0, lim, soc_goal, x_lo, x_hi)
     return impl
 
 
