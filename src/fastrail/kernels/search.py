@@ -25,10 +25,9 @@ diesel's cost per step.
 And each point of the golden section on p_va starts from its neighbours: s_cr falls as p_va grows,
 so the cruise ends of the nearest evaluated points to either side bracket the new one's, and x
 (a hybrid's balance) lies near theirs. ``solve_cruise_end_within`` bisects that bracket (the
-paper's bisection, on a bracket often ~1 % of the subsection, its runs going on from near the
-cruise end), ``balance_soc_within`` runs the false position of ``balance_soc`` on it (~3 runs
-instead of ~6); both check the bracket with its end runs and search the whole range where it is
-wrong. They find another root than the whole-range search, within the same
+paper's bisection, on a narrower bracket, its runs going on from near the cruise end),
+``balance_soc_within`` runs the false position of ``balance_soc`` on it; both check the bracket
+with its end runs and search the whole range where it is wrong. They find another root than the whole-range search, within the same
 tolerances (``t_tol``, ``soc_tol``); an end of the final p_va bracket that was a point of the
 search is not evaluated again. ``bench/bench_search.py`` counts the steps of all three forms.
 
@@ -333,8 +332,8 @@ def _balance_between(veh, sec, length, p_va, s_cr, q, soc0, lim, goal, lo, f_lo,
 @jit
 def balance_soc_within(veh, sec, length, p_va, s_cr, q, soc0, lim, soc_goal, x_lo, x_hi):
     """:func:`balance_soc` where x is expected in [``x_lo``, ``x_hi``] (the golden section's
-    neighbours): the runs at both ends, then the same root search in between -- ~3 simulations
-    instead of ~6. Checked, not trusted: where an end shows the root outside (SOC(end) is monotone
+    neighbours): the runs at both ends, then the same root search in between, on a narrower bracket.
+    Checked, not trusted: where an end shows the root outside (SOC(end) is monotone
     in x, x need not be in p_va) or a run fails, :func:`balance_soc` on the whole range. Another
     root than that search's, within the same ``lim.soc_tol``. Returns a ``Balance``."""
     if x_lo <= -1.0 and x_hi >= 1.0:
