@@ -445,9 +445,7 @@ def section_flow(section, vehicle, title=None):
         q.update(_hydro(traj, _diesel(vehicle), None))
     elif kind == "hybrid":
         q.update(_hydro(traj, vehicle.as_diesel(), vehicle))
-        # a step that holds traction and braking (a cruise onto a descent or into a limit drop's braking)
-        # keeps one net M/G flow: where it generates, the account takes it from the wheels' braking work
-        # (_hydro), and the electric block has it in the M/G's net flow; the result has it as recuperated
+        # a step that holds traction and braking books its M/G flow as _hydro says; the result has it as recuperated
         q["recuperated_with_traction"] = float(section.recuperated_j) - q["recuperated"]
     elif kind == "simple":
         q.update(_simple(traj, vehicle))
