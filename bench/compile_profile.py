@@ -4,7 +4,10 @@ with Numba's compile events recorded.
     python bench/compile_profile.py [--ref /path/to/other/checkout] [--json F] [-- paper --no-reference]
 
 Prints the command's wall and CPU time and every kernel specialisation compiled that took at least
-0.5 s, indented under the kernel whose compile triggered it (times include the nested compiles).
+0.5 s, indented under the kernel whose compile triggered it (times include the nested compiles). The
+listing covers the command's own process: a first ``fastrail paper`` compiles in two worker processes
+(``studies.paper_runs``), so its listing is empty; ``-- paper --no-reference --jobs 1`` lists them. The
+CPU time is the whole process tree's, workers included.
 With ``--ref`` the other checkout runs the same command right after, on its own empty cache, and
 the two totals are printed side by side (one run each: a cold compile takes minutes, so pair it
 with ``bench_interface.py`` for repeated figures).
@@ -13,6 +16,7 @@ with ``bench_interface.py`` for repeated figures).
 import argparse
 import json
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -56,9 +60,14 @@ def profile(tree, command):
     """The figures of ``command`` (CLI arguments) run on checkout ``tree`` with an empty JIT cache."""
     with tempfile.TemporaryDirectory() as cache:
         env = dict(os.environ, PYTHONPATH=str(Path(tree) / "src"), NUMBA_CACHE_DIR=cache)
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
         out = subprocess.run([sys.executable, "-c", _PROFILED, *command], env=env, capture_output=True,
                              text=True, check=True, cwd=tempfile.gettempdir())
-    return json.loads(out.stdout.strip().splitlines()[-1])
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    fig = json.loads(out.stdout.strip().splitlines()[-1])
+    # the process's own getrusage misses its workers; the children's account here holds the whole tree
+    fig["cpu_s"] = (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime)
+    return fig
 
 
 def report(label, fig, min_s=0.5):

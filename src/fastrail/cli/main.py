@@ -89,52 +89,32 @@ def _cmd_optimise(args):
 
 
 def _cmd_paper(args):
-    from .. import load_track, load_vehicle, optimise, time_optimal
-    from ..studies.paper import (
-        beyond_rows_json,
-        beyond_rows_text,
-        table_i,
-        table_i_json,
-        table_ii,
-        table_ii_json,
-    )
+    from ..studies.paper import beyond_rows_json, beyond_rows_text, table_i, table_i_json, table_ii, table_ii_json
+    from ..studies.paper_runs import paper_runs
 
-    vehicle = load_vehicle("vt642")
-    hybrid = load_vehicle("vt642-hybrid")
-    track = load_track("maintalbahn")
     t0 = time.perf_counter()
-    fastest = time_optimal(vehicle, track)
-    opt = optimise(vehicle, track, reserve=0.10, n_jobs=args.jobs)
-    hyb_fast = time_optimal(hybrid, track)
-    hyb1 = optimise(hybrid, track, reserve=0.10, n_jobs=args.jobs)
-    hyb2 = optimise(hybrid, track, reserve=0.10, n_jobs=args.jobs, optimise_braking=True)
-    beyond = _beyond_the_paper(vehicle, hybrid, track, opt, hyb1, args.jobs)
-    gaps = refined = None
-    if not args.no_reference:
-        from ..studies.optimal_reference import optimality_gaps
-
-        gaps = optimality_gaps(vehicle, track, opt, n_jobs=args.jobs, refine=False)
-        refined = optimality_gaps(vehicle, track, opt, n_jobs=args.jobs, refine=True, indices=REFINED_SUBSECTIONS)
+    runs = paper_runs(args.jobs, reference=not args.no_reference)
     wall = time.perf_counter() - t0
+    fastest, opt, hyb_fast, hyb1, hyb2 = runs.fastest, runs.optimised, runs.hybrid_fastest, runs.hybrid_1, runs.hybrid_2
     print("fastrail reproduces Leska et al. on built-in data: vehicles vt642 and vt642-hybrid, track maintalbahn")
     print(table_i(fastest, opt))
     print()
     print(table_ii(opt, hyb_fast, hyb1, hyb2))
     print()
-    print(beyond_rows_text(beyond))
-    if gaps is not None:
+    print(beyond_rows_text(runs.beyond))
+    if runs.gaps is not None:
         from ..studies.optimal_reference import format_gaps
 
         print()
-        print(format_gaps(gaps))
-        checks = ", ".join(f"subsection {r.index}: {100 * r.refinement_change:+.2f} %" for r in refined.rows)
+        print(format_gaps(runs.gaps))
+        checks = ", ".join(f"subsection {r.index}: {100 * r.refinement_change:+.2f} %" for r in runs.refined.rows)
         print(f"refinement check (the reference on the 2x refined grid): {checks}")
     print(f"({wall:.2f} s)")
     if args.json:
         _write_json(args.json, {
             "table_i": table_i_json(fastest, opt), "table_ii": table_ii_json(opt, hyb_fast, hyb1, hyb2),
-            "beyond": beyond_rows_json(beyond),
-            "optimality_gap": None if gaps is None else _gaps_json(gaps, refined)})
+            "beyond": beyond_rows_json(runs.beyond),
+            "optimality_gap": None if runs.gaps is None else _gaps_json(runs.gaps, runs.refined)})
         print(f"tables written to {args.json}")
     if args.figures:
         from .plot import write_paper_figures
@@ -143,41 +123,12 @@ def _cmd_paper(args):
     return 0
 
 
-REFINED_SUBSECTIONS = (1, 8)  # short ones: the refined grid costs ~16x the default
-
-
 def _gaps_json(gaps, refined):
     rows = [{"index": r.index, "time_s": r.time_s, "heuristic_kg": r.heuristic, "reference_kg": r.reference,
              "gap_pct": 100 * r.gap} for r in gaps.rows]
     return {"rows": rows, "total_gap_pct": 100 * gaps.gap_total,
             "grid": {"ds_m": gaps.grid.ds_m, "da_m_s2": gaps.grid.da_m_s2},
             "refinement_change_pct": {str(r.index): 100 * r.refinement_change for r in refined.rows}}
-
-
-def _beyond_the_paper(vehicle, hybrid, track, opt, hyb1, jobs):
-    """Rows below Tables I and II: what the paper's method leaves on the table."""
-    from .. import optimise
-    from ..solve.allocation import allocate_time
-
-    rows = []
-    diesel_alloc = allocate_time(vehicle, track, reserve=0.10, n_jobs=jobs)
-    rows.append(("diesel, optimal time allocation", diesel_alloc.optimal, opt,
-                 f"time price {1000 * diesel_alloc.price_kg_s / vehicle.fuel_density_kg_l:.1f} ml/s"))
-    hyb_alloc = allocate_time(hybrid, track, reserve=0.10, n_jobs=jobs)
-    rows.append(("hybrid-1, optimal time allocation", hyb_alloc.optimal, hyb1, ""))
-    for balance in ("subsection", "journey"):
-        j = optimise(hybrid, track, reserve=0.10, n_jobs=jobs, strategy="ecms", soc_balance=balance)
-        rows.append((f"hybrid-1, ECMS, SOC balanced per {balance}", j, hyb1, _soc_note(j)))
-    for balance in ("subsection", "journey"):
-        best = allocate_time(hybrid.replace(strategy="ecms"), track, reserve=0.10, n_jobs=jobs, soc_balance=balance)
-        rows.append((f"hybrid-1, ECMS per {balance} + allocation", best.optimal, hyb1, _soc_note(best.optimal)))
-    return rows
-
-
-def _soc_note(journey):
-    lo = min(min(s.soc_start, s.soc_end) for s in journey.sections)
-    hi = max(max(s.soc_start, s.soc_end) for s in journey.sections)
-    return f"SOC at the stops {lo:.2f}-{hi:.2f}"
 
 
 def _cmd_compare(args):

@@ -38,11 +38,47 @@ def _cache_dir():
 
 CACHE_DIR = _cache_dir()
 numba.config.CACHE_DIR = CACHE_DIR
+CACHE_SAVE_LOCK = os.path.join(CACHE_DIR, "save.lock")  # held while a process writes a kernel (below)
 
 
 def cache_is_cold():
     """True while no kernel of these sources is compiled on disk yet: the next run compiles."""
     return not (os.path.isdir(CACHE_DIR) and any(Path(CACHE_DIR).rglob("*.nbi")))
+
+def _lock_cache_writes():
+    """One process at a time writes a kernel to the cache.
+
+    Numba saves a compiled kernel by reading its function's index, taking the first free data file name
+    and writing both, with no lock: two processes that finish compiling two specialisations of one
+    function at the same moment (two vehicle families, ``studies.paper_runs``, loky or Dask workers on
+    one cache) can write both under one name, and the index then points one signature at the other's
+    machine code. An exclusive lock on a file of the cache folder around each save closes that window;
+    loading needs none (index and data are replaced atomically). Without ``fcntl`` (Windows) or with a
+    Numba whose cache class has changed, saves stay as Numba makes them."""
+    try:
+        import fcntl
+
+        from numba.core.caching import IndexDataCacheFile
+    except ImportError:
+        return
+    save = getattr(IndexDataCacheFile, "save", None)
+    if save is None or getattr(save, "fastrail_locked", False):
+        return
+
+    def locked_save(self, key, data):
+        os.makedirs(CACHE_DIR, exist_ok=True)
+        with open(CACHE_SAVE_LOCK, "a") as lock:
+            fcntl.flock(lock, fcntl.LOCK_EX)
+            try:
+                return save(self, key, data)
+            finally:
+                fcntl.flock(lock, fcntl.LOCK_UN)
+
+    locked_save.fastrail_locked = True
+    IndexDataCacheFile.save = locked_save
+
+
+_lock_cache_writes()
 
 jit = numba.njit(cache=True, fastmath=False, error_model="numpy", boundscheck=BOUNDSCHECK, nogil=True)
 

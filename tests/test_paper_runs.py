@@ -1,0 +1,86 @@
+"""``fastrail paper``'s runs in two processes on a first run, and the lock that keeps their cache sound."""
+
+import subprocess
+import sys
+import textwrap
+import time
+
+import pytest
+
+from fastrail.studies import paper_runs as pr
+
+
+def _figures(runs):
+    """Every number the paper command prints or writes, from one PaperRuns."""
+    out = []
+    for j in (runs.fastest, runs.optimised, runs.hybrid_fastest, runs.hybrid_1, runs.hybrid_2):
+        out.append((j.time_s, j.fuel_l, j.braking_energy_wheel_kwh, j.recuperated_kwh))
+        out.extend((s.time_s, s.fuel_kg, s.soc_end) for s in j.sections)
+    for label, j, base, note in runs.beyond:
+        out.append((label, j.time_s, j.fuel_l, base.fuel_l, note))
+    return out
+
+
+def test_the_two_process_split_gives_the_runs_of_one_process():
+    one = pr.paper_runs(2, reference=False, split=False)
+    two = pr.paper_runs(2, reference=False, split=True)
+    assert repr(_figures(two)) == repr(_figures(one))  # bit for bit (repr: a diesel's SOC is nan)
+    assert two.gaps is None and len(two.beyond) == 6
+
+
+def test_the_split_is_for_a_cold_cache_with_two_workers(monkeypatch):
+    import fastrail.kernels
+
+    monkeypatch.setattr(fastrail.kernels, "cache_is_cold", lambda: True)
+    assert pr.split_by_default(2) and not pr.split_by_default(1)
+    monkeypatch.setattr(fastrail.kernels, "cache_is_cold", lambda: False)
+    assert not pr.split_by_default(2)
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="the lock uses fcntl")
+def test_a_kernel_is_written_to_the_cache_only_under_the_lock(tmp_path):
+    """A process that compiles a cached kernel waits while another holds the cache's save lock, then
+    writes it: two processes never write one function's index at once (``kernels._jit``)."""
+    (tmp_path / "kern.py").write_text(textwrap.dedent("""
+        from fastrail.kernels._jit import jit
+
+        @jit
+        def plus_one(x):
+            return x + 1
+    """))
+    env = {**__import__("os").environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache"), "PYTHONPATH": str(tmp_path)}
+    holder = subprocess.Popen([sys.executable, "-c", textwrap.dedent("""
+        import fcntl, os, sys
+        from fastrail.kernels._jit import CACHE_SAVE_LOCK
+        os.makedirs(os.path.dirname(CACHE_SAVE_LOCK), exist_ok=True)
+        with open(CACHE_SAVE_LOCK, "a") as f:
+            fcntl.flock(f, fcntl.LOCK_EX)
+            print("held", flush=True)
+            sys.stdin.read()
+    """)], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, env=env)
+    try:
+        assert holder.stdout.readline().strip() == "held"
+        # the writer says when Numba has compiled the kernel, which is before it saves it
+        writer = subprocess.Popen([sys.executable, "-c", textwrap.dedent("""
+            from numba.core import event
+
+            class Compiled(event.Listener):
+                def on_start(self, ev):
+                    pass
+
+                def on_end(self, ev):
+                    print("compiled", flush=True)
+
+            event.register("numba:compile", Compiled())
+            import kern
+            print(kern.plus_one(1), flush=True)
+        """)], stdout=subprocess.PIPE, text=True, env=env)
+        assert writer.stdout.readline().strip() == "compiled"
+        time.sleep(1.0)
+        assert writer.poll() is None
+        assert not list((tmp_path / "cache").rglob("*.nbi"))
+    finally:
+        holder.communicate(timeout=30)  # closes its stdin: the holder lets go of the lock
+    out, _ = writer.communicate(timeout=60)
+    assert writer.returncode == 0 and out.strip() == "2"
+    assert len(list((tmp_path / "cache").rglob("*plus_one*.nbi"))) == 1
