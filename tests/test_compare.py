@@ -43,6 +43,17 @@ def test_compare_same_running_times_and_co2(short_line):
         fastrail.compare(short_line, ["vt642"], timing="mine")
 
 
+def test_compare_on_a_first_run_runs_the_vehicles_in_two_processes_with_the_same_rows(short_line, monkeypatch):
+    import fastrail.kernels
+
+    names = ["vt642", "vt642-hybrid", "mireo-2"]
+    here = fastrail.compare(short_line, names, n_jobs=2)
+    # a cold cache as the decision sees it: the vehicles go to two loky workers (studies.first_run)
+    monkeypatch.setattr(fastrail.kernels, "cache_is_cold", lambda: True)
+    split = fastrail.compare(short_line, names, n_jobs=2)
+    assert repr(split.as_dicts()) == repr(here.as_dicts())  # bit for bit
+
+
 def test_cli_compare_prints_every_vehicle(short_line, tmp_path, capsys):
     out_json = tmp_path / "cmp.json"
     rc = main(["compare", "--track", str(short_line), "--vehicles", "vt642,vt642-hybrid,mireo-2,mireo-plus-b",

@@ -33,7 +33,7 @@ from ..errors import FastrailError, InfeasibleError
 from ..kernels.codes import OK, SEARCH_OK
 from ..kernels.pack import max_steps_for, pack_limits, pack_vehicle
 from ..kernels.pack_braking import packed_section
-from ..kernels.search import fuel_at
+from ..kernels.search import X_MAX, fuel_at
 from ..kernels.section import NO_COAST, run
 from .energy_management import with_strategy
 from .inputs import as_settings, as_track, as_vehicle, check_n_jobs, check_reserve, section_label, validate_journey
@@ -318,7 +318,10 @@ def _min_time_runs(vehicle, track, q, settings):
         st, t = r.status, r.time_s
         if st != OK:
             raise InfeasibleError(f"{section_label(sec)}: the time-optimal run does not arrive ({st})")
-        f = fuel_at(veh, psec, sec.length_m, 1.0, q, t, soc0, hybrid, pack_limits(settings, ms)).cost
+        # every argument given, as the compiled searches give them: the search's own specialisation,
+        # not one more to compile for this call
+        f = fuel_at(veh, psec, float(sec.length_m), 1.0, float(q), float(t), float(soc0), bool(hybrid),
+                    pack_limits(settings, ms), -1.0, 0.0, math.inf, -1.0, X_MAX).cost
         times.append(float(t))
         fuel.append(float(f))
     return np.array(times), fuel

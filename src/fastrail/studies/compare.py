@@ -17,6 +17,7 @@ from ..errors import FastrailError
 from ..solve.inputs import check_reserve, as_track, as_vehicle
 from ..solve.api import optimise
 from ..solve.journey import running_time_targets
+from .first_run import FirstRun
 
 # Well-to-wheel diesel: EN 16258 default for diesel with 5 % biofuel, 3.80 kg CO2e/kg, at 0.835 kg/l
 # (EN 590) = 3.17 kg/l (tank-to-wheel 3.04 kg/kg = 2.54 kg/l; DEFRA's 2.63 kg/l). Well-to-wheel, so
@@ -124,6 +125,10 @@ def _row(vehicle, journey, co2_diesel, co2_grid):
                          co2_kg=float(fuel_l * co2_diesel + grid * co2_grid))
 
 
+def _optimised(vehicle, track, reserve, n_jobs, times):
+    return optimise(vehicle, track, reserve=reserve, n_jobs=n_jobs, running_times_s=times)
+
+
 def compare(track, vehicles, reserve=0.10, timing="first", co2_diesel_kg_l=CO2_DIESEL_KG_L,
             co2_grid_kg_kwh=CO2_GRID_KG_KWH, n_jobs=2):
     """Fuel-optimised journey of every vehicle on ``track``, with fuel, energy, time and CO2.
@@ -158,10 +163,13 @@ def compare(track, vehicles, reserve=0.10, timing="first", co2_diesel_kg_l=CO2_D
         raise FastrailError(f"timing must be 'first' or 'own', got {timing!r}")
     co2_d = val.number("co2_diesel_kg_l", co2_diesel_kg_l, 0.0, 10.0)
     co2_g = val.number("co2_grid_kg_kwh", co2_grid_kg_kwh, 0.0, 5.0)
+    # on a first run the vehicles' families compile in two processes at once (studies.first_run): the
+    # other vehicles' step loops while this process runs the timetable, then the vehicles' searches
+    first = FirstRun(n_jobs)
+    if timing == "first":
+        first.compile_step_loops(vehicles, track, here=[vehicles[0].timing_vehicle()])
     times = running_time_targets(vehicles[0], track, reserve) if timing == "first" else None
-    rows = []
-    for veh in vehicles:
-        journey = optimise(veh, track, reserve=reserve, n_jobs=n_jobs, running_times_s=times)
-        rows.append(_row(veh, journey, co2_d, co2_g))
+    journeys = first.map_vehicles(_optimised, vehicles, track, reserve, n_jobs, times)
+    rows = [_row(veh, journey, co2_d, co2_g) for veh, journey in zip(vehicles, journeys)]
     return Comparison(track=track.name, rows=tuple(rows), timing=timing, reserve=reserve, co2_diesel_kg_l=co2_d,
                       co2_grid_kg_kwh=co2_g)

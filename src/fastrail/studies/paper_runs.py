@@ -2,10 +2,7 @@
 
 The runs fall into two halves, one per kernel family: the diesel's (Table I, its time allocation, the
 DP reference) and the hybrid's (Table II's hybrid rows, its allocation and ECMS). On an empty JIT cache
-most of a first run is compiling the two families' step loops and searches, and Numba compiles in one
-thread of a process at a time, so :func:`paper_runs` then runs the halves in two processes, one
-family's compile on each core. On a warm cache the halves run one after the other in this process:
-starting two workers that import fastrail and load the kernels costs more than it saves.
+the halves compile at once in two processes (``studies.first_run``).
 """
 
 from dataclasses import dataclass
@@ -98,27 +95,19 @@ def _assemble(d, h):
     return PaperRuns(d["fastest"], opt, h["fastest"], hyb1, h["hybrid_2"], beyond, d.get("gaps"), d.get("refined"))
 
 
-def split_by_default(jobs):
-    """Whether :func:`paper_runs` runs its halves in two processes: with two or more workers, on a
-    cache that holds no compiled kernel yet. (A cache that holds some kernels, say the diesel's
-    after a ``fastrail optimise``, runs in this process and compiles the rest one after the other.)"""
-    from ..kernels import cache_is_cold
-
-    return jobs >= 2 and cache_is_cold()
-
-
 def paper_runs(jobs=2, reference=True, split=None):
     """Every run of ``fastrail paper`` (``jobs`` threads per half; ``reference``: the DP reference too).
 
     ``split``: the two halves in two worker processes at once (True), or one after the other here
-    (False); None chooses the workers when ``jobs`` >= 2 and no kernel is compiled on disk yet. The
-    results are the same either way: every run is deterministic and the workers send them back pickled.
-    """
-    if split is None:
-        split = split_by_default(jobs)
-    if not split:
-        return _assemble(diesel_half(jobs, reference), hybrid_half(jobs))
-    from joblib import Parallel, delayed
+    (False); None: two processes on a first run (:class:`fastrail.studies.first_run.FirstRun`).
+    The results are the same either way."""
+    from .first_run import FirstRun
 
-    d, h = Parallel(n_jobs=2, backend="loky")([delayed(diesel_half)(jobs, reference), delayed(hybrid_half)(jobs, True)])
+    d, h = FirstRun(jobs, split).map(_half, [("diesel", jobs, reference), ("hybrid", jobs, reference)])
     return _assemble(d, h)
+
+
+def _half(which, jobs, reference):
+    # the hybrid's own step loop first: in two processes it compiles while the other compiles the diesel's
+    # (one after the other it costs one extra run of a subsection)
+    return diesel_half(jobs, reference) if which == "diesel" else hybrid_half(jobs, own_step_loop_first=True)
