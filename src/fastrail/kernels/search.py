@@ -388,11 +388,13 @@ def fuel_at(veh, sec, length, p_va, q, target_t, soc0, balance, lim, soc_goal=-1
     x = 0 and (soc_end, recuperated) = (soc0, 0). [``s_lo``, ``s_hi``] and [``x_lo``, ``x_hi``]:
     where the cruise end and x are expected (:func:`solve_cruise_end_within`,
     :func:`balance_soc_within`; the defaults: anywhere)."""
-    if balance:
+    # the record's own branch first: Numba compiles the callees in this order, and on a first run in
+    # two processes (studies.first_run) the other process meanwhile puts the diesel's into the cache
+    if not balance:
+        ce = solve_cruise_end_within(veh, sec, length, p_va, q, target_t, lim, 0.0, soc0, s_lo, s_hi)
+    else:
         # the time alone decides s_cr, and the cost comes from balance_soc: a hybrid's runs as the diesel's
         ce = solve_cruise_end_within(timing_record(veh), sec, length, p_va, q, target_t, lim, 0.0, soc0, s_lo, s_hi)
-    else:
-        ce = solve_cruise_end_within(veh, sec, length, p_va, q, target_t, lim, 0.0, soc0, s_lo, s_hi)
     if ce.status != SEARCH_OK:
         return Evaluation(math.inf, ce.s_cr_m, 0.0, ce.time_s, soc0, 0.0, ce.simulations)
     if not balance:
