@@ -46,9 +46,11 @@ class FirstRun:
         self._early = []
 
     def _pool(self):
-        from joblib.externals.loky import get_reusable_executor
+        # joblib's own loky pool, the one ``Parallel(backend="loky")`` reuses (a pool of loky's
+        # own next to it would be taken over by joblib, which then misses its bookkeeping)
+        from joblib.executor import get_memmapping_executor
 
-        return get_reusable_executor(max_workers=2)
+        return get_memmapping_executor(2)
 
     def compile_step_loops(self, vehicles, track, here=()):
         """In two processes: the workers start compiling these vehicles' step loops (one per kernel
