@@ -4,7 +4,7 @@ Implements Leska et al., "Optimal Trajectory Planning for Standard and Hybrid Ra
 with a Hydro-Mechanic Transmission": a nonlinear 1 s-step powertrain model with the trajectory
 planner inside the simulation, and per-subsection searches (bisection on the cruise end, golden
 section on the desired-speed fraction) minimising fuel. The step loop and the searches are
-compiled with Numba; subsections run in parallel with joblib.
+compiled with Numba; subsections run in parallel on threads.
 
 The package reads top to bottom as the data flows (see the README's development section):
 ``track`` and ``vehicles`` -> ``kernels`` -> ``solve`` -> ``results`` -> ``studies``, ``plot``, ``cli``.

@@ -346,7 +346,7 @@ def allocate_time(vehicle, track, total_time_s=None, windows=None, reserve=0.10,
     reserve : float
         Reserve of the uniform split that sets the default total [-].
     n_jobs : int
-        Parallel joblib workers.
+        Parallel threads.
     settings : SearchSettings, optional
         Search tolerances.
     q : float

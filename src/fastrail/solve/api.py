@@ -180,7 +180,7 @@ def optimise(vehicle, track, reserve=0.10, n_jobs=2, settings=None, q=1.0, optim
         Running-time reserve per subsection as a fraction of its time-optimal running time
         (0.10 = 10 %) [-].
     n_jobs : int
-        Parallel joblib workers (-1: one per subsection).
+        Parallel threads (-1: one per subsection).
     settings : SearchSettings, optional
         Tolerances of the searches (default ``SearchSettings()``).
     q : float

@@ -260,22 +260,32 @@ def carry_deficits(vehicle, sections, targets, rows, q, braking, settings):
 
 
 def run_parallel(fn, items, n_jobs, *args):
-    """Run ``fn(chunk, *args)`` over interleaved chunks of ``items``; results in item order.
+    """Run ``fn(chunk, *args)`` over ``items``, one item a chunk; results in item order.
 
     On threads: the searches are compiled kernels that release the GIL (~90 % of a journey), so two
     threads share the work as two processes would, without starting workers that import fastrail and
-    load the kernels (~2 s, longer than a whole warm Table I) or pickling every result back."""
-    from joblib import Parallel, delayed
+    load the kernels (~2 s, longer than a whole warm Table I) or pickling every result back. One task
+    per item on a standard-library pool: a thread takes the next subsection when it is free, so
+    long ones do not hold back a fixed share (interleaved halves of the Maintalbahn took 12 and 16 ms),
+    and joblib's threading backend cost ~6 ms a call, a fifth of a warm Table I."""
+    from concurrent.futures import ThreadPoolExecutor
 
+    items = list(items)
     jobs = len(items) if n_jobs == -1 else min(n_jobs, len(items))
-    jobs = max(jobs, 1)
-    chunks = [items[i::jobs] for i in range(jobs)]
-    if jobs == 1:
-        parts = [fn(chunks[0], *args)]
+    if max(jobs, 1) == 1:
+        merged = fn(items, *args)
     else:
-        parts = Parallel(n_jobs=jobs, backend="threading")(delayed(fn)(c, *args) for c in chunks)
-    merged = [r for part in parts for r in part]
+        pool = ThreadPoolExecutor(max_workers=jobs, thread_name_prefix="fastrail")
+        try:
+            futures = [pool.submit(fn, [item], *args) for item in items]
+            merged = [r for f in futures for r in f.result()]
+        except BaseException:
+            # an error or Ctrl-C: the items not started are dropped, the running ones end on their own
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
+        pool.shutdown()
     return sorted(merged, key=lambda r: r[0])
+
 
 def optimise_items(chunk, vehicle, q, braking, settings):
     return optimise_chunk(vehicle, [c[0] for c in chunk], [c[1] for c in chunk], q, braking, settings)

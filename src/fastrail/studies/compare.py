@@ -148,7 +148,7 @@ def compare(track, vehicles, reserve=0.10, timing="first", co2_diesel_kg_l=CO2_D
     co2_grid_kg_kwh : float
         CO2 per kWh drawn from the grid [kg/kWh] (default: German mix 2023, UBA).
     n_jobs : int
-        Parallel joblib workers of each optimisation.
+        Parallel threads of each optimisation.
 
     Returns
     -------

@@ -583,7 +583,7 @@ def optimality_gaps(vehicle, track, journey, n_jobs=2, grid=None, refine=True, i
     """The regime heuristic's optimality gap per subsection of ``journey`` against the DP reference.
 
     For every subsection the reference runs in the heuristic's own running time; gap =
-    (heuristic - reference) / reference. Subsections run in parallel on joblib workers.
+    (heuristic - reference) / reference. Subsections run in parallel on threads.
 
     Parameters
     ----------
@@ -594,7 +594,7 @@ def optimality_gaps(vehicle, track, journey, n_jobs=2, grid=None, refine=True, i
     journey : JourneyResult
         From :func:`fastrail.optimise` (``time_s`` and ``fuel_kg`` / ``energy_j`` per subsection).
     n_jobs : int
-        Parallel joblib workers (-1: one per subsection).
+        Parallel threads (-1: one per subsection).
     grid : DPGrid, optional
         Grid of the reference (default ``DPGrid()``).
     refine : bool

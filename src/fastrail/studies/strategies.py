@@ -18,7 +18,7 @@ def compare_strategies(vehicle, track, n_jobs=2, optimise_braking=False, **kwarg
     track : Track or str
         The line, or a built-in name / TOML path.
     n_jobs : int
-        Parallel joblib workers of each optimisation.
+        Parallel threads of each optimisation.
     optimise_braking : bool
         Also search the braking-force factor q (the paper's Hybrid 2).
     **kwargs
