@@ -120,3 +120,18 @@ def test_an_error_in_a_worker_is_the_error_of_the_call():
         first.map(load_vehicle, [("vt642",), ("nope",)])
     # and the next call starts new workers
     assert first.map(load_vehicle, [("vt642-hybrid",)])[0].name == "vt642-hybrid"
+
+
+def test_a_command_that_fails_stops_the_compiles_it_started():
+    import fastrail
+
+    vehicle, track = fastrail.load_vehicle("vt642-hybrid"), fastrail.load_track("maintalbahn")
+    with pytest.raises(fastrail.FastrailError, match="stop here"):
+        with FirstRun(2, split=True) as first:
+            first.compile_step_loops([vehicle], track, here=[vehicle.timing_vehicle()])
+            assert first.compiling == 1  # the hybrid's step loop (its diesel timing runs here)
+            raise fastrail.FastrailError("stop here")
+    assert first.compiling == 0
+    with FirstRun(2, split=True) as first:  # and a new pool works
+        first.compile_step_loops([vehicle], track)
+    assert first.compiling == 0

@@ -33,18 +33,11 @@ def _write_json(path, doc):
         raise path_error("write", path, exc) from None
 
 
-def _cmd_optimise(args):
+def _optimised(args, vehicle, track):
+    """The time-optimal and fuel-optimised journeys of ``fastrail optimise`` (and the uniform one
+    with ``--allocation optimal``)."""
     from .. import optimise, time_optimal
-    from ..solve.inputs import as_track, as_vehicle
 
-    from ..studies.first_run import FirstRun
-
-    vehicle = as_vehicle(args.vehicle)
-    track = as_track(args.track)
-    t0 = time.perf_counter()
-    # a first run of a hybrid: its step loop compiles in a worker while the diesel's times run here
-    first = FirstRun(args.jobs)
-    first.compile_step_loops([vehicle], track, here=[vehicle.timing_vehicle()])
     fastest = time_optimal(vehicle, track, braking=args.braking, method=args.method)
     uniform = None
     if args.allocation == "optimal":
@@ -58,7 +51,20 @@ def _cmd_optimise(args):
     else:
         opt = optimise(vehicle, track, reserve=args.reserve, n_jobs=args.jobs, optimise_braking=args.optimise_braking,
                        total_time_s=args.total_time, braking=args.braking, method=args.method)
-    first.close()
+    return fastest, opt, uniform
+
+
+def _cmd_optimise(args):
+    from ..solve.inputs import as_track, as_vehicle
+    from ..studies.first_run import FirstRun
+
+    vehicle = as_vehicle(args.vehicle)
+    track = as_track(args.track)
+    t0 = time.perf_counter()
+    # a first run of a hybrid: its step loop compiles in a worker while the diesel's times run here
+    with FirstRun(args.jobs) as first:
+        first.compile_step_loops([vehicle], track, here=[vehicle.timing_vehicle()])
+        fastest, opt, uniform = _optimised(args, vehicle, track)
     wall = time.perf_counter() - t0
     print(f"vehicle {vehicle.name}, track {track.name}, reserve {100 * args.reserve:g} %, "
           f"{len(track.sections)} subsections")

@@ -45,6 +45,11 @@ class FirstRun:
         self.split = in_two_processes(jobs) if split is None else bool(split)
         self._early = []
 
+    @property
+    def compiling(self):
+        """How many step loops started by :meth:`compile_step_loops` are not yet waited for."""
+        return len(self._early)
+
     def _pool(self):
         # joblib's own loky pool, the one ``Parallel(backend="loky")`` reuses (a pool of loky's
         # own next to it would be taken over by joblib, which then misses its bookkeeping)
@@ -87,6 +92,18 @@ class FirstRun:
         for f in self._early:
             f.exception()
         self._early = []
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, kind, error, trace):
+        if kind is None:
+            self.close()
+        elif self._early:
+            # the command failed or was interrupted: the compiles it started stop now, not when done
+            self._pool().shutdown(wait=False, kill_workers=True)
+            self._early = []
+        return False
 
     def map_vehicles(self, fn, vehicles, *args):
         """``[fn(vehicle, *args) for vehicle in vehicles]``; when split, one task per kernel family:

@@ -21,7 +21,7 @@ class PaperRuns:
     hybrid_1: object
     hybrid_2: object
     beyond: list  # (label, journey, the paper-method journey it is compared with, note)
-    gaps: object = None  # studies.optimal_reference.OptimalityGaps, or None without the reference
+    gaps: object = None  # studies.optimal_reference.GapReport, or None without the reference
     refined: object = None  # the same on the refined grid for REFINED_SUBSECTIONS
 
 
