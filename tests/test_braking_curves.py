@@ -177,18 +177,21 @@ def random_line(rng):
     return fastrail.Track(stations_m=list(stations), speed_limits=limits, gradients=gradients, return_journey=False)
 
 
+@pytest.mark.parametrize("method", ["paper", "eco"])
 @pytest.mark.parametrize("seed", range(6))
-def test_fuzzed_steep_lines_meet_their_target_times(seed):
+def test_fuzzed_steep_lines_meet_their_target_times(seed, method):
     """Gradients up to 4 % both ways, limit drops, reserves 5-20 %: every subsection within the search's
-    time tolerance of its target, limits held."""
+    time tolerance of its target, limits held, the train on the station -- for the paper's regime family
+    on the braking curves and for the eco family."""
     rng = random.Random(seed)
     track = random_line(rng)
     vehicle = simple_vehicle() if seed % 2 == 0 else electric_vehicle()
     reserve = rng.uniform(0.05, 0.2)
-    opt = fastrail.optimise(vehicle, track, reserve=reserve, n_jobs=1, braking="curve")
+    opt = fastrail.optimise(vehicle, track, reserve=reserve, n_jobs=1, braking="curve", method=method)
     for sec, s in zip(track.sections, opt.sections):
         assert abs(s.time_s - s.target_time_s) <= SETTINGS.time_tol_s, (seed, s.index, s.time_s, s.target_time_s)
         assert np.all(s.trajectory.v_m_s <= limit_at(sec, s.trajectory.s_m) + 1e-6)
+        assert s.trajectory.s_end_m == pytest.approx(sec.length_m, abs=1e-6)
 
 
 @pytest.mark.parametrize("vehicle", [simple_vehicle(), INTERCITY.on_line(120 * KMH), fastrail.load_vehicle("vt642")],

@@ -1,11 +1,14 @@
-"""The eco regime family (issue 14, item 2, first part): coasting into every limit drop.
+"""The eco regime family (issue 14, item 2): coasting into every limit drop, rolling down steep descents.
 
 ``method="eco"`` runs the paper's family (cruise at p_va x limit, coast from s_cr, brake along the
 real braking curves) but where the run meets the coasting curve of a limit drop ahead it coasts
-along it into the drop (``kernels.coasting``) instead of cruising on and braking. Checked here:
-on the 6 km line with an 80 km/h drop it is within 1 % of the DP optimum and never worse than the
-paper's family, where the paper's is several % above; limits and the stop hold; the twin equals the
-kernel; on a line without drops it is the curve method's paper family exactly.
+along it into the drop (``kernels.coasting``) instead of cruising on and braking, and it never brakes
+to hold a speed below the limit: where holding it would need the brake (a descent steeper than the
+coasting equilibrium) or the train runs above it, it rolls freely, braking only at the limit, until it
+is back at the hold speed. Checked here: on the 6 km line with an 80 km/h drop, on an 8 km line with a
+2.5 % descent and on a hump it is within 1 % of the DP optimum and never worse than the paper's
+family, where the paper's is several % (the descent: 31-67 %) above; limits and the stop hold; the
+twin equals the kernel; on level track without drops it is the curve method's paper family exactly.
 """
 
 import numpy as np
@@ -36,6 +39,14 @@ GRADED = fastrail.Track(stations_m=[0.0, 7000.0],
                         gradients=[(0, 1200, 0.005), (1200, 2000, -0.004), (2000, 4200, 0.0), (4200, 5000, -0.02),
                                    (5000, 7000, 0.0)],
                         return_journey=False)
+# a 2.5 % descent under 100 km/h (steeper than the coasting equilibrium at any speed), a hump (2 % up,
+# 2.5 % down) and a dip (2 % down, 2 % up)
+DESCENT = fastrail.Track(stations_m=[0.0, 8000.0], speed_limits=[(0, 8000, 100 * KMH)],
+                         gradients=[(2000, 5000, -0.025)], return_journey=False)
+HUMP = fastrail.Track(stations_m=[0.0, 6000.0], speed_limits=[(0, 6000, 100 * KMH)],
+                      gradients=[(1000, 2500, 0.02), (2500, 4000, -0.025)], return_journey=False)
+DIP = fastrail.Track(stations_m=[0.0, 6000.0], speed_limits=[(0, 6000, 100 * KMH)],
+                     gradients=[(1500, 3000, -0.02), (3000, 4500, 0.02)], return_journey=False)
 VEHICLES = {"simple": simple_vehicle(), "electric": electric_vehicle()}
 # the DP grid of the reference (40 m, 0.01 m/s^2): its refinement change on the drop line is -0.3 ...
 # -0.6 % (measured; a finer grid takes minutes per case), so the reference is the refined grid's cost
@@ -116,16 +127,73 @@ def test_limits_and_stop_on_a_graded_line(name):
         assert tr.s_end_m == pytest.approx(sec.length_m, abs=1e-6)
 
 
+def graded_runs(track, reserve):
+    """(target, paper, eco, DP reference) of the simple vehicle on ``track`` at the paper method's minimum
+    time x (1 + reserve)."""
+    vehicle = VEHICLES["simple"]
+    t = fastrail.time_optimal(vehicle, track).sections[0].time_s * (1.0 + reserve)
+    paper = fastrail.optimise(vehicle, track, running_times_s=[t], n_jobs=1).sections[0]
+    eco = fastrail.optimise(vehicle, track, running_times_s=[t], n_jobs=1, method="eco").sections[0]
+    return t, paper, eco, optimal_reference(vehicle, track, 0, t, grid=GRID)
+
+
+NOT_YET = ("the optimum coasts ahead of the descent (into it below the hold speed); the family enters it at the "
+           "hold speed: coasting ahead of steep descents is not built yet")
+
+
+@pytest.mark.parametrize("track, reserve", [
+    (DESCENT, 0.10), (DESCENT, 0.20), (HUMP, 0.05), (HUMP, 0.10),
+    # measured: the descent at 5 %: eco +8.1 % above the DP (the paper's family +8.3 %); the dip at 10 %:
+    # eco +7.7 % (the paper's +17.9 %)
+    pytest.param(DESCENT, 0.05, marks=pytest.mark.xfail(strict=True, reason=NOT_YET)),
+    pytest.param(DIP, 0.10, marks=pytest.mark.xfail(strict=True, reason=NOT_YET)),
+], ids=["descent-10", "descent-20", "hump-5", "hump-10", "descent-5", "dip-10"])
+def test_eco_rolls_down_steep_descents_near_the_optimum(track, reserve):
+    """Where the paper's family holds its speed with the brake downhill (measured 31 % and 67 % above the
+    DP on the descent at 10 % and 20 %), the eco family rolls freely."""
+    t, paper, eco, ref = graded_runs(track, reserve)
+    # the DP's change to its 2x refined grid (whose cost is ``refined_cost``) is up to 1.1 % on the descent; on
+    # that grid refined once more it changes by only 0.06 % (10 %) and 0.45 % (20 %) (measured, minutes a case)
+    assert abs(ref.refinement_change) < 1.5e-2, ref.refinement_change
+    assert abs(eco.time_s - t) <= fastrail.SearchSettings().time_tol_s
+    assert eco.energy_j <= paper.energy_j, eco.energy_j / paper.energy_j
+    # within 1 % of the DP's refined cost, and not below it by more than the grid's error (the DP converges
+    # from above at first order: ~2x its refinement change, a third more, and 0.1 % for the 1 s steps)
+    assert eco.energy_j <= ref.refined_cost * 1.01, eco.energy_j / ref.refined_cost
+    assert eco.energy_j >= ref.refined_cost * (1.0 - 3.0 * abs(ref.refinement_change) - 1e-3)
+
+
 @pytest.mark.parametrize("name", list(VEHICLES))
-@pytest.mark.parametrize("track", [DROP, GRADED], ids=["drop", "graded"])
-def test_twin_equals_kernel(name, track):
+def test_eco_brakes_on_a_descent_only_at_the_limit(name):
+    """No braking below the limit before the foot of the descent; the limit holds and the stop is met."""
     vehicle = VEHICLES[name]
+    sec = DESCENT.sections[0]
+    for reserve in (0.1, 0.2):
+        tr = fastrail.optimise(vehicle, DESCENT, reserve=reserve, n_jobs=1, method="eco").sections[0].trajectory
+        limit = limit_at(sec, tr.s_m)
+        assert np.all(tr.v_m_s <= limit + 1e-6)
+        assert tr.s_end_m == pytest.approx(sec.length_m, abs=1e-6)
+        # a step that brakes ahead of the foot (5000 m) starts, or ends, at the limit
+        braking = (tr.braking_force_n > 1e-6) & (tr.s_m < 5000.0)
+        v_end = np.append(tr.v_m_s[1:], 0.0)
+        assert np.all(np.maximum(tr.v_m_s, v_end)[braking] >= limit[braking] - 1e-6)
+        # and it reaches the limit there, where the paper's family holds p_va x v_max below it
+        assert np.max(tr.v_m_s[(tr.s_m > 2000.0) & (tr.s_m < 5000.0)]) >= 100 * KMH - 1e-6
+
+
+TWIN_VEHICLES = {**VEHICLES, "vt642": fastrail.load_vehicle("vt642")}
+
+
+@pytest.mark.parametrize("name", list(TWIN_VEHICLES))
+@pytest.mark.parametrize("track", [DROP, GRADED, DESCENT, DIP], ids=["drop", "graded", "descent", "dip"])
+def test_twin_equals_kernel(name, track):
+    vehicle = TWIN_VEHICLES[name]
     sec = track.sections[0]
     veh = pack_vehicle(vehicle)
     psec = packed_section(sec, vehicle, "eco")
     n = max_steps_for(sec)
-    coasted = 0
-    for p_va, s_cr in [(1.0, NO_COAST), (0.8, 4500.0), (0.7, 1000.0), (0.6, NO_COAST)]:
+    differs = 0
+    for p_va, s_cr in [(1.0, NO_COAST), (0.8, 4500.0), (0.7, 1000.0), (0.6, NO_COAST), (0.5, 3000.0)]:
         rec = np.zeros((L.NREC, n))
         r = simulate(veh, psec, sec.length_m, p_va, s_cr, 1.0, 0.0, 0.5, n, rec)
         ref, record = twin.simulate_reference(vehicle, sec, p_va, s_cr, braking="eco")
@@ -138,8 +206,8 @@ def test_twin_equals_kernel(name, track):
             np.testing.assert_allclose(values, rec[row, :r.steps], rtol=1e-9, atol=1e-9, err_msg=field)
         curve = simulate(veh, packed_section(sec, vehicle, "curve"), sec.length_m, p_va, s_cr, 1.0, 0.0, 0.5, n,
                          np.zeros((L.NREC, 0)))
-        coasted += r.time_s > curve.time_s + 1e-6  # the eco run coasted into a drop
-    assert coasted >= 2  # the family differs from the curve method's on these lines
+        differs += abs(r.time_s - curve.time_s) > 1e-6  # the eco run coasted into a drop or rolled downhill
+    assert differs >= 2  # the family differs from the curve method's on these lines
 
 
 @pytest.mark.parametrize("name", list(VEHICLES))

@@ -203,17 +203,22 @@ def curve_w(s, xj, cw, off, n, inv_h):
 
 
 @jit_inline
-def curve_crossing(s, v, a, tau_max, xj, vj, cw, off, n, h, inv_h):
+def curve_crossing(s, v, a, tau_max, xj, vj, cw, off, n, h, inv_h, coasting=False):
     """Time at which a phase (s, v, a) meets the curve of target (xj, vj) before ``tau_max``, or inf.
 
     In v^2 over s the phase, v^2 + 2 a (x - s), and the curve are both linear in each cell: the
     first sign change of their gap, walked node by node over the phase's reach, is the exact
-    crossing. Only crossings at or before the target count.
+    crossing. Only crossings at or before the target count. A braking curve is met by a train
+    above it at once, and at its first node; a coasting curve (``coasting``) only from below: a
+    train above one cannot coast along it, and its first node is where coasting stops slowing the
+    train (a steep descent), not a wall.
     """
     w_here = curve_w(s, xj, cw, off, n, inv_h)
     v2 = v * v
     g_prev = w_here - v2
     if g_prev <= 0.0:
+        if coasting and v2 - w_here > (w_here - vj * vj) * ON_CURVE_REL_TOL:
+            return np.inf
         return 0.0 if v > vj else np.inf
     if a < 0.0 and v + a * tau_max < 0.0:
         reach = -v2 / (2.0 * a)
@@ -234,7 +239,7 @@ def curve_crossing(s, v, a, tau_max, xj, vj, cw, off, n, h, inv_h):
         x_prev = x_first
         g_prev = cw[off + k] - (v2 + 2.0 * a * (x_prev - s))
         if g_prev <= 0.0:
-            return time_to_distance(v, a, x_prev - s)
+            return np.inf if coasting else time_to_distance(v, a, x_prev - s)
         k -= 1
     while k >= 0:
         xn = xj - k * h

@@ -8,6 +8,11 @@ speed down: the curve ends there (before it, "above every speed", never met) and
 governs. The stop has no coasting curve: it keeps the paper's structure (cruise to s_cr, coast,
 brake along the real braking curve).
 
+A coasting curve is met only from below (``braking.curve_crossing(..., coasting=True)``): a train
+above one cannot coast along it, and its first node, where a steep descent ends it, is no wall. The
+eco family's other rule, rolling freely where holding the speed would need the brake, lives in the
+step loop (``kernels.section``, ``floating``).
+
 The eco section (``kernels.section_records.EcoSection``) is the curve section plus the coasting
 curves; these share the braking curves' offsets (the same cap per target: the section start).
 :func:`uses_coast` is a compile-time constant of the record class, so the paper's and the curve

@@ -135,7 +135,8 @@ ST_DEPARTED = 25
 ST_ENGAGED = 26
 ST_CONV = 27
 ST_COASTING_IN = 28
-STATE_SIZE = 29
+ST_FLOATING = 29
+STATE_SIZE = 30
 
 EV_NONE = 0
 EV_SCR = 1  # cruise end reached -> coast
@@ -146,6 +147,7 @@ EV_PIECE = 5  # a gradient or speed-limit piece starts: forces and the cruise sp
 EV_ARRIVE = 6  # the station reached outside braking (an arrival speed above zero)
 EV_COAST_IN = 7  # eco family: a limit drop's coasting curve reached -> coast along it into the drop
 EV_LOCKUP = 8  # the converter's turbine reaches the lock-up speed: first gear locks for the rest of the step
+EV_HOLD = 9  # eco family: a train rolling freely above the hold speed is back at it -> cruise
 
 
 @jit_inline
@@ -232,6 +234,7 @@ def simulate_from(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec, star
         ensure_coast(sec, meff, body.mass_kg * body.gravity_m_s2, body.res_const_n, body.res_linear_n_s_m,
                      body.res_quad_n_s2_m2)
     coasting_in = False  # coasting along a coasting curve (regime COAST) until its drop
+    floating = False  # eco: rolling freely (regime COAST) where holding the speed would need the brake
     v_d = p_va * body.speed_max_m_s
     inv_1mpm = 1.0 / (1.0 - eng.aux_cooling_share)
     w_idle = eng.idle_speed_rad_s
@@ -296,6 +299,7 @@ def simulate_from(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec, star
         i_lim, i_grd, i_tgt, k = int(start[0, ST_I_LIM]), int(start[0, ST_I_GRD]), int(start[0, ST_I_TGT]), int(start[0, ST_K])
         departed, engaged = start[0, ST_DEPARTED] == 1.0, start[0, ST_ENGAGED] == 1.0
         conv, coasting_in = start[0, ST_CONV] == 1.0, start[0, ST_COASTING_IN] == 1.0
+        floating = start[0, ST_FLOATING] == 1.0
     keeping = keep.shape[0] == 1 and keep.shape[1] == STATE_SIZE
     # s_cr has decided something in this run (a test of it came out otherwise than for any larger
     # s_cr): from this step on the run is its own, and ``keep`` holds the state where it began
@@ -312,6 +316,7 @@ def simulate_from(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec, star
             keep[0, ST_I_LIM], keep[0, ST_I_GRD], keep[0, ST_I_TGT], keep[0, ST_K] = i_lim, i_grd, i_tgt, k
             keep[0, ST_DEPARTED], keep[0, ST_ENGAGED] = 1.0 if departed else 0.0, 1.0 if engaged else 0.0
             keep[0, ST_CONV], keep[0, ST_COASTING_IN] = 1.0 if conv else 0.0, 1.0 if coasting_in else 0.0
+            keep[0, ST_FLOATING] = 1.0 if floating else 0.0
         if i_grd + 1 < n_grd and grd_x[i_grd + 1] <= s + EPS_X:
             while i_grd + 1 < n_grd and grd_x[i_grd + 1] <= s + EPS_X:
                 i_grd += 1
@@ -397,6 +402,22 @@ def simulate_from(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec, star
                     c_j = -1
                     regime = CRUISE if s <= s_cr else COAST
                     decided = decided or s > s_cr
+            if eco and not coasting_in:
+                # the eco family never brakes to hold a speed below the limit: where the track would
+                # push the train past the hold speed (a descent steeper than the coasting equilibrium
+                # there) or it runs above it, it rolls freely, up to the limit, until it is back at the
+                # hold speed on track that slows it (Howlett, Pudney: no partial braking below the limit)
+                a_free = -(f_res + f_grad) * inv_meff
+                if floating:
+                    if s > s_cr:
+                        floating = False  # the coast to the stop goes on
+                        decided = True
+                    elif a_free <= 0.0 and v <= vcap + EPS_V:
+                        floating = False
+                        regime = CRUISE
+                elif regime == CRUISE and (v > vcap + EPS_V or (a_free > 0.0 and v >= vcap - EPS_V)):
+                    floating = True
+                    regime = COAST
             # a coast that would fall below the crawl speed holds it with traction instead (continuous
             # in s_cr, and the train never stalls short of the station)
             crawl = False
@@ -523,8 +544,10 @@ def simulate_from(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec, star
             elif regime == COAST:
                 a = -(f_res + f_grad) * inv_meff
                 free_roll = True
-                if v + a * tau_rem > vcap:
-                    a = a_cap  # hold the limit with the brake
+                # the eco family rolls freely up to the limit itself, the paper's to the hold speed
+                v_top = min(lim_v[i_lim], body.speed_max_m_s) if eco else vcap
+                if v + a * tau_rem > v_top:
+                    a = v_top - v if tau_rem == 1.0 else (v_top - v) / tau_rem  # hold the limit with the brake
                     free_roll = False
                 elif crawl:
                     v_to = V_COAST_MIN - v if tau_rem == 1.0 else (V_COAST_MIN - v) / tau_rem
@@ -557,6 +580,11 @@ def simulate_from(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec, star
                     if tb <= tau:
                         tau = tb
                         ev = EV_VB
+                if eco and floating and a < 0.0 and v > vcap:
+                    tb = (v - vcap) / -a
+                    if tb <= tau:
+                        tau = tb
+                        ev = EV_HOLD
                 for j in range(i_tgt, n_tgt):
                     # coasting into a drop, its own braking curve meets the coasting curve only there
                     if tgt_x[j] > s + EPS_X and not (eco and coasting_in and j == j_act):
@@ -568,13 +596,14 @@ def simulate_from(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec, star
                         if tx < tau:
                             tau = tx
                             ev = EV_CURVE
-                if eco and (regime == ACCEL or regime == CRUISE):
-                    # powered running meets a limit drop's coasting curve (after its braking curves:
-                    # a tie brakes)
+                if eco and (regime == ACCEL or regime == CRUISE or (regime == COAST and not coasting_in and not free_roll
+                                                                     and not crawl)):
+                    # powered running (or holding the limit with the brake) meets a limit drop's coasting
+                    # curve (after its braking curves: a tie brakes)
                     for j in range(i_tgt, n_tgt - 1):
                         if tgt_x[j] > s + EPS_X:
                             tx = curve_crossing(s, v, a, tau, tgt_x[j], tgt_v[j], ow, int(coff[j]), int(on_[j]), c_h,
-                                                c_inv_h)
+                                                c_inv_h, True)
                             if tx < tau:
                                 tau = tx
                                 ev = EV_COAST_IN
@@ -822,9 +851,16 @@ def simulate_from(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec, star
             elif ev == EV_CURVE:
                 regime = BRAKE
                 coasting_in = False
+                floating = False
             elif ev == EV_COAST_IN:
                 regime = COAST
                 coasting_in = True
+                floating = False
+            elif ev == EV_HOLD:
+                v = vcap
+                floating = False
+                regime = CRUISE if s <= s_cr else COAST
+                decided = decided or s > s_cr
             elif ev == EV_VB:
                 coasting_in = False
                 v = tgt_v[j_act]

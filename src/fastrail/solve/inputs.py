@@ -48,7 +48,10 @@ class SearchSettings:
         Regime family: ``"paper"`` -- one cruise speed, coast from s_cr, brake (the paper's; with
         ``braking`` as given) -- or ``"eco"`` -- the same, but where the run meets a limit drop's
         coasting curve it coasts along it into the drop instead of cruising on and braking
-        (``fastrail.kernels.coasting``); it always brakes along the real braking curves (``braking``
+        (``fastrail.kernels.coasting``), and it never brakes to hold a speed below the limit: where
+        holding would need the brake (a descent steeper than the coasting equilibrium) or the train
+        runs above the hold speed, it rolls freely, braking only at the limit, until it is back at the
+        hold speed on track that slows it. It always brakes along the real braking curves (``braking``
         is then ignored) and its minimum running times are the curve method's.
     """
 

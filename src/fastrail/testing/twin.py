@@ -119,6 +119,7 @@ _NO_EVENT, _CURVE_REACHED, _TARGET_SPEED_REACHED, _STOPPED, _PIECE_STARTS, _STAT
 _CRUISE_END = 1
 _COAST_IN = 7  # eco family: a limit drop's coasting curve reached
 _LOCKUP = 8  # the converter's turbine reaches the lock-up speed: first gear locks for the rest of the step
+_HOLD_SPEED_REACHED = 9  # eco family: a train rolling freely above the hold speed is back at it
 
 # operating modes of the parallel hybrid (paper Sec. III); 0 in the record of other vehicles
 MODE_ENGINE = 1  # pure ICE
@@ -1463,6 +1464,8 @@ class Run:
         # "eco": the regime family that coasts along a limit drop's coasting curve into it (twin_braking)
         self.coast = CoastingCurves(vehicle, section, self.train) if braking == "eco" else None
         self.coasting_in = False
+        # "eco": rolling freely (regime COAST) where holding the speed would need the brake
+        self.floating = False
         self.powertrain = self.train.powertrain
         self.line = LineAhead(section)
         self.length_m = float(section.length_m)
@@ -1549,6 +1552,28 @@ class Run:
     def speed_cap_m_s(self):
         """The planner's speed: v_d, or the limit where it is lower."""
         return min(self.v_desired_m_s, self.line.limit_m_s(self.s_m))
+
+    def coast_cap_m_s(self):
+        """The speed a coasting train is held at with the brake: the eco family's is the limit itself
+        (or the vehicle's top speed), the paper's the planner's speed."""
+        if self.coast is not None:
+            return min(self.line.limit_m_s(self.s_m), self.train.speed_max_m_s)
+        return self.speed_cap_m_s()
+
+    def update_floating(self, v_cap):
+        """The eco family never brakes to hold a speed below the limit: where the track would push the
+        train past the hold speed (coasting accelerates it there) or it runs above it, it rolls freely
+        until it is back at the hold speed on track that slows it; past s_cr that is the coast to the stop."""
+        a_free = self.train.acceleration_m_s2(-(self.resistance_n + self.gradient_force_n))
+        if self.floating:
+            if self.s_m > self.s_cr_m:
+                self.floating = False
+            elif a_free <= 0.0 and self.v_m_s <= v_cap + EPS_V:
+                self.floating = False
+                self.regime = CRUISE
+        elif self.regime == CRUISE and (self.v_m_s > v_cap + EPS_V or (a_free > 0.0 and self.v_m_s >= v_cap - EPS_V)):
+            self.floating = True
+            self.regime = COAST
 
     # --- planner
     def transition(self, v_cap):
@@ -1655,8 +1680,9 @@ class Run:
             return -brake_decel, True  # along the coasting curve: no traction, no brake
         if self.regime == COAST:
             a_coast = self.train.acceleration_m_s2(-(self.resistance_n + self.gradient_force_n))
-            if self.v_m_s + a_coast * time_left_s > v_cap:
-                return a_to_cap, False  # downhill: hold the cap with the brake
+            coast_cap = self.coast_cap_m_s()
+            if self.v_m_s + a_coast * time_left_s > coast_cap:
+                return (coast_cap - self.v_m_s) / time_left_s, False  # downhill: hold the cap with the brake
             if self.crawling(time_left_s):
                 # a coast that would fall below the crawl speed holds it with traction instead
                 a_to_crawl = (V_COAST_MIN - self.v_m_s) / time_left_s
@@ -1666,7 +1692,7 @@ class Run:
         # harder (it then falls below the curve and may come to a stand short of the station)
         return min(-brake_decel, self.a_traction_m_s2), False
 
-    def earliest_event(self, a, time_left_s, target_j, brake_decel):
+    def earliest_event(self, a, time_left_s, target_j, brake_decel, rolling_freely):
         """(phase duration, event, next piece start) of the first event within the step."""
         tau, event = time_left_s, _NO_EVENT
         s, v = self.s_m, self.v_m_s
@@ -1685,6 +1711,11 @@ class Run:
                 t_target = (v - self.line.target_v[target_j]) / -a
                 if t_target <= tau:
                     tau, event = t_target, _TARGET_SPEED_REACHED
+            v_hold = self.speed_cap_m_s()
+            if self.floating and a < 0.0 and v > v_hold:
+                t_hold = (v - v_hold) / -a
+                if t_hold <= tau:
+                    tau, event = t_hold, _HOLD_SPEED_REACHED
             for _j, x, v_target in self.line.targets():
                 # coasting into a drop, its own braking curve meets the coasting curve only there
                 if x > s + EPS_X and not (self.coasting_in and _j == target_j):
@@ -1694,8 +1725,10 @@ class Run:
                         t_curve = braking_curve_crossing_s(s, v, a, self.b_m_s2, x, v_target, tau)
                     if t_curve < tau:
                         tau, event = t_curve, _CURVE_REACHED
-            if self.coast is not None and self.regime in (ACCEL, CRUISE):
-                # powered running meets a limit drop's coasting curve (after the braking curves: a tie brakes)
+            braking_at_limit = self.regime == COAST and not self.coasting_in and not rolling_freely and not self.crawl
+            if self.coast is not None and (self.regime in (ACCEL, CRUISE) or braking_at_limit):
+                # powered running (or holding the limit with the brake) meets a limit drop's coasting
+                # curve (after the braking curves: a tie brakes)
                 for _j, x, v_target in self.line.targets():
                     if _j != self.line.stop_index and x > s + EPS_X:
                         t_coast = self.coast.crossing_s(_j, s, v, a, tau, x, v_target)
@@ -1783,6 +1816,8 @@ class Run:
                     self.coasting_in = False
                     coast_j, coast_decel = -1, 0.0
                     self.regime = self.cruise_or_coast()
+            if self.coast is not None and not self.coasting_in:
+                self.update_floating(v_cap)
             self.crawl = self.crawling(tally.time_left_s)
             if self.regime != COAST or self.crawl:
                 if self.f_max_n is None:
@@ -1821,7 +1856,7 @@ class Run:
                     tally.stalled = True
                     break
             a, rolling_freely = self.phase_acceleration(v_cap, tally.time_left_s, brake_decel)
-            tau, event, x_piece = self.earliest_event(a, tally.time_left_s, target_j, brake_decel)
+            tau, event, x_piece = self.earliest_event(a, tally.time_left_s, target_j, brake_decel, rolling_freely)
 
             ds = distance_m(self.v_m_s, a, tau)
             self.phase_energy(tally, a, rolling_freely, tau, ds)
@@ -1834,9 +1869,15 @@ class Run:
             elif event == _CURVE_REACHED:
                 self.regime = BRAKE
                 self.coasting_in = False
+                self.floating = False
             elif event == _COAST_IN:
                 self.regime = COAST
                 self.coasting_in = True
+                self.floating = False
+            elif event == _HOLD_SPEED_REACHED:
+                self.v_m_s = self.speed_cap_m_s()
+                self.floating = False
+                self.regime = self.cruise_or_coast()
             elif event == _TARGET_SPEED_REACHED:
                 self.coasting_in = False
                 self.v_m_s = self.line.target_v[target_j]

@@ -130,8 +130,12 @@ class BrakingCurves:
         c = self.curves[j]
         n, h = len(c), self.h
         v2 = v * v
-        g_prev = self.w_at(j, xj, s) - v2
+        w_here = self.w_at(j, xj, s)
+        g_prev = w_here - v2
         if g_prev <= 0.0:
+            # a coasting curve is met only from below (a train above one cannot coast along it)
+            if self.coasting and v2 - w_here > (w_here - vj * vj) * ON_CURVE_REL_TOL:
+                return math.inf
             return 0.0 if v > vj else math.inf
         if a < 0.0 and v + a * tau_max < 0.0:
             reach = -v2 / (2.0 * a)
@@ -150,7 +154,8 @@ class BrakingCurves:
             x_prev = x_first
             g_prev = c[k] - (v2 + 2.0 * a * (x_prev - s))
             if g_prev <= 0.0:
-                return _time_to(v, a, x_prev - s)
+                # a coasting curve's first node is where coasting stops slowing the train, not a wall
+                return math.inf if self.coasting else _time_to(v, a, x_prev - s)
             k -= 1
         while k >= 0:
             xn = xj - k * h
