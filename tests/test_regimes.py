@@ -5,7 +5,8 @@ real braking curves) but where the run meets the coasting curve of a limit drop 
 along it into the drop (``kernels.coasting``) instead of cruising on and braking, and it never brakes
 to hold a speed below the limit: where holding it would need the brake (a descent steeper than the
 coasting equilibrium) or the train runs above it, it rolls freely, braking only at the limit, until it
-is back at the hold speed. Checked here: on the 6 km line with an 80 km/h drop, on an 8 km line with a
+is back at the hold speed; ahead of a steep descent it coasts along the curve that reaches the descent's
+foot at the limit. Checked here: on the 6 km line with an 80 km/h drop, on an 8 km line with a
 2.5 % descent and on a hump it is within 1 % of the DP optimum and never worse than the paper's
 family, where the paper's is several % (the descent: 31-67 %) above; limits and the stop hold; the
 twin equals the kernel; on level track without drops it is the curve method's paper family exactly.
@@ -137,17 +138,19 @@ def graded_runs(track, reserve):
     return t, paper, eco, optimal_reference(vehicle, track, 0, t, grid=GRID)
 
 
-NOT_YET = ("the optimum coasts ahead of the descent (into it below the hold speed); the family enters it at the "
-           "hold speed: coasting ahead of steep descents is not built yet")
+NOT_YET = ("at a tight time the optimum coasts ahead of the descent less far: it leaves the descent below the limit, "
+           "where the family's one coasting curve per descent reaches the foot at the limit (or, on a descent too "
+           "long to coast into, enters it at the hold speed); a coasting point of its own is not built yet")
 
 
 @pytest.mark.parametrize("track, reserve", [
-    (DESCENT, 0.10), (DESCENT, 0.20), (HUMP, 0.05), (HUMP, 0.10),
-    # measured: the descent at 5 %: eco +8.1 % above the DP (the paper's family +8.3 %); the dip at 10 %:
-    # eco +7.7 % (the paper's +17.9 %)
+    (DESCENT, 0.10), (DESCENT, 0.20), (HUMP, 0.05), (HUMP, 0.10), (DIP, 0.20),
+    # measured (bench/real_lines.py): the descent at 5 %: eco +4.6 % above the DP (the paper's family
+    # +9.5 %); the dip at 5 % and 10 %: eco +9.8 % and +1.03 % (the paper's +10.2 % and +18.6 %)
     pytest.param(DESCENT, 0.05, marks=pytest.mark.xfail(strict=True, reason=NOT_YET)),
+    pytest.param(DIP, 0.05, marks=pytest.mark.xfail(strict=True, reason=NOT_YET)),
     pytest.param(DIP, 0.10, marks=pytest.mark.xfail(strict=True, reason=NOT_YET)),
-], ids=["descent-10", "descent-20", "hump-5", "hump-10", "descent-5", "dip-10"])
+], ids=["descent-10", "descent-20", "hump-5", "hump-10", "dip-20", "descent-5", "dip-5", "dip-10"])
 def test_eco_rolls_down_steep_descents_near_the_optimum(track, reserve):
     """Where the paper's family holds its speed with the brake downhill (measured 31 % and 67 % above the
     DP on the descent at 10 % and 20 %), the eco family rolls freely."""

@@ -31,7 +31,7 @@ from .braking import (
     N_LAW,
     build_curves,
 )
-from .coasting import N_COAST_KEY, build_coast_curves
+from .coasting import N_COAST_KEY, build_coast_curves, descent_feet
 from .pack import pack_section, pack_vehicle
 from .section_records import CurveSection, EcoSection
 
@@ -73,33 +73,49 @@ def packed_section(section, vehicle, braking="paper", q=1.0):
     if braking == "paper":
         return base
     a_cap, f_cap, p_cap = brake_law(vehicle)
+    body = pack_vehicle(vehicle).body
+    foot = np.zeros(base[4].shape[0])
+    if braking == "eco":
+        # the eco family also coasts into the foot of every steep descent (kernels.coasting): coasting
+        # targets among the braking targets, before the stop, with no braking curve of their own
+        feet = descent_feet(base, section.length_m, body.mass_kg * body.gravity_m_s2, body.res_const_n,
+                            body.res_linear_n_s_m, body.res_quad_n_s2_m2, body.speed_max_m_s)
+        if feet:
+            xs = np.concatenate([base[4][:-1], [x for x, _ in feet]])
+            vs = np.concatenate([base[5][:-1], [v for _, v in feet]])
+            flags = np.concatenate([np.zeros(base[4].shape[0] - 1), np.ones(len(feet))])
+            order = np.argsort(xs, kind="stable")
+            base = base._replace(target_x_m=np.append(xs[order], base[4][-1]),
+                                 target_v_m_s=np.append(vs[order], base[5][-1]))
+            foot = np.append(flags[order], 0.0)
     tgt_x = base[4]
     h = CURVE_STEP_M
-    caps = np.floor(np.maximum(tgt_x, 0.0) / h).astype(np.int64) + 3
+    full = np.floor(np.maximum(tgt_x, 0.0) / h).astype(np.int64) + 3
+    caps = np.where(foot == 1.0, 1, full)  # a foot's braking curve is its one node: never met
     offsets = np.concatenate([[0], np.cumsum(caps)]).astype(np.float64)
     law = np.full(N_LAW, np.nan)
     law[LAW_DECEL_CAP], law[LAW_F_CAP], law[LAW_P_CAP], law[LAW_STEP] = a_cap, f_cap, p_cap, h
     law[LAW_V_TOP] = max(float(np.max(base[1])), float(base[6][0]))
     sec = CurveSection(*base, np.zeros(int(offsets[-1])), offsets, np.zeros(tgt_x.shape[0]), law)
-    body = pack_vehicle(vehicle).body
     status = build_curves(sec, float(q), body.rot_factor * body.mass_kg, body.mass_kg * body.gravity_m_s2,
                           body.res_const_n, body.res_linear_n_s_m, body.res_quad_n_s2_m2)
     if status != BUILD_OK:
-        raise_brake_weak(section, law)
+        raise_brake_weak(section, law, tgt_x, base[5])
     assert law[KEY_Q] == q
     if braking == "eco":
         key = np.full(N_COAST_KEY, np.nan)
-        sec = EcoSection(*sec, np.zeros(int(offsets[-1])), np.zeros(tgt_x.shape[0]), key)
+        coast_offsets = np.concatenate([[0], np.cumsum(full)]).astype(np.float64)
+        sec = EcoSection(*sec, np.zeros(int(coast_offsets[-1])), np.zeros(tgt_x.shape[0]), key, coast_offsets, foot)
         build_coast_curves(sec, body.rot_factor * body.mass_kg, body.mass_kg * body.gravity_m_s2, body.res_const_n,
                            body.res_linear_n_s_m, body.res_quad_n_s2_m2)
     return sec
 
 
-def raise_brake_weak(section, law):
-    """The FastrailError of a curve build that failed: the brake cannot hold the line there."""
+def raise_brake_weak(section, law, tgt_x, tgt_v):
+    """The FastrailError of a curve build that failed: the brake cannot hold the line there (the target
+    ``law[ERR_TARGET]`` of the packed targets ``tgt_x``, ``tgt_v``)."""
     j = int(law[ERR_TARGET])
-    what = "the stop" if j == len(section.target_x_m) - 1 else (
-        f"the {section.target_v_m_s[j] * 3.6:.0f} km/h limit at {section.target_x_m[j]:.0f} m")
+    what = "the stop" if j == len(tgt_x) - 1 else f"the {tgt_v[j] * 3.6:.0f} km/h limit at {tgt_x[j]:.0f} m"
     raise FastrailError(
         f"subsection {section.origin} - {section.destination}: braking for {what}, the brake cannot hold the "
         f"train at {law[ERR_V] * 3.6:.1f} km/h on the {law[ERR_GRADE] * 100:+.2f} % gradient at "

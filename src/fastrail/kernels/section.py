@@ -229,7 +229,7 @@ def simulate_from(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec, star
     # eco family (kernels.coasting): coast along a limit drop's coasting curve into the drop; a
     # compile-time constant of the section type, like ``curve``
     eco = uses_coast(sec)
-    ow, on_ = coast_parts(sec)
+    ow, on_, ooff, foot = coast_parts(sec)
     if eco:
         ensure_coast(sec, meff, body.mass_kg * body.gravity_m_s2, body.res_const_n, body.res_linear_n_s_m,
                      body.res_quad_n_s2_m2)
@@ -385,17 +385,21 @@ def simulate_from(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec, star
                 # limit is looked up, which a cruise needs
                 w_act = np.inf
                 for j in range(i_tgt, n_tgt - 1):
-                    if tgt_v[j] < v - EPS_V and tgt_x[j] - s > EPS_X:
-                        wj = curve_w(s, tgt_x[j], ow, int(coff[j]), int(on_[j]), c_inv_h)
+                    if (tgt_v[j] < v - EPS_V or foot[j] == 1.0) and tgt_x[j] - s > EPS_X:
+                        wj = curve_w(s, tgt_x[j], ow, int(ooff[j]), int(on_[j]), c_inv_h)
                         if wj < w_act:
                             w_act = wj
                             c_j = j
                 on_curve = False
                 if c_j >= 0:
                     vt2 = tgt_v[c_j] * tgt_v[c_j]
-                    on_curve = v * v - vt2 >= (w_act - vt2) * (1.0 - ON_CURVE_REL_TOL)
+                    if foot[c_j] == 1.0:
+                        # a descent's curve lies below its target speed: the same share of the gap
+                        on_curve = v * v - w_act >= (w_act - vt2) * ON_CURVE_REL_TOL
+                    else:
+                        on_curve = v * v - vt2 >= (w_act - vt2) * (1.0 - ON_CURVE_REL_TOL)
                 if on_curve:
-                    c_d = curve_chord(s, v, tau_rem, tgt_x[c_j], tgt_v[c_j], ow, int(coff[c_j]), int(on_[c_j]), c_h,
+                    c_d = curve_chord(s, v, tau_rem, tgt_x[c_j], tgt_v[c_j], ow, int(ooff[c_j]), int(on_[c_j]), c_h,
                                       c_inv_h)
                 else:
                     coasting_in = False
@@ -575,7 +579,8 @@ def simulate_from(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec, star
                     tau = tb
                     ev = EV_VB if (a == -d_act or tgt_v[j_act] > 0.0) else EV_ZERO
             else:
-                if eco and coasting_in and a < 0.0:
+                if eco and coasting_in and a < 0.0 and foot[j_act] == 0.0:
+                    # (a descent's foot is reached by position: it starts a gradient piece, EV_PIECE)
                     tb = (v - tgt_v[j_act]) / -a
                     if tb <= tau:
                         tau = tb
@@ -602,7 +607,7 @@ def simulate_from(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec, star
                     # curve (after its braking curves: a tie brakes)
                     for j in range(i_tgt, n_tgt - 1):
                         if tgt_x[j] > s + EPS_X:
-                            tx = curve_crossing(s, v, a, tau, tgt_x[j], tgt_v[j], ow, int(coff[j]), int(on_[j]), c_h,
+                            tx = curve_crossing(s, v, a, tau, tgt_x[j], tgt_v[j], ow, int(ooff[j]), int(on_[j]), c_h,
                                                 c_inv_h, True)
                             if tx < tau:
                                 tau = tx

@@ -14,7 +14,7 @@ from numba.extending import overload
 
 PAPER_ARRAYS = ("limit_x_m", "limit_v_m_s", "grade_x_m", "grade", "target_x_m", "target_v_m_s", "v_start_m_s")
 CURVE_ARRAYS = ("curve_w", "curve_offset", "curve_nodes", "curve_law")
-COAST_ARRAYS = ("coast_w", "coast_nodes", "coast_key")
+COAST_ARRAYS = ("coast_w", "coast_nodes", "coast_key", "coast_offset", "coast_foot")
 
 PaperSection = namedtuple("PaperSection", PAPER_ARRAYS)
 CurveSection = namedtuple("CurveSection", PAPER_ARRAYS + CURVE_ARRAYS)

@@ -99,7 +99,7 @@ from ..vehicles.components import GRAVITY_M_S2, RPM
 from ..vehicles.conventional import HydroMechanicVehicle, SimpleVehicle
 from ..vehicles.tractive_effort import DieselTractiveEffortVehicle, TractiveEffortVehicle
 from .twin_braking import ON_CURVE_REL_TOL as CURVE_ON_REL_TOL
-from .twin_braking import BrakingCurves, CoastingCurves
+from .twin_braking import BrakingCurves, CoastingCurves, EcoTargets
 
 # --- planner constants (the kernel's; a test checks that they are equal)
 EPS_X = 1e-6  # [m] positions closer than this are the same point
@@ -1459,6 +1459,9 @@ class Run:
 
     def __init__(self, vehicle, section, p_va, s_cr, q, x=0.0, soc0=None, braking="paper"):
         self.train = train_model(vehicle)
+        if braking == "eco":
+            section = EcoTargets(section, self.train)  # the eco family also coasts into every steep descent
+        self.foot = getattr(section, "foot", None)
         # "curve": braking curves from the real brake (twin_braking); "paper": parabolae at b
         self.curves = BrakingCurves(vehicle, section, q, self.train) if braking in ("curve", "eco") else None
         # "eco": the regime family that coasts along a limit drop's coasting curve into it (twin_braking)
@@ -1632,14 +1635,19 @@ class Run:
         best_j, best_w = -1, math.inf
         s, v = self.s_m, self.v_m_s
         for j, x, v_target in self.line.targets():
-            if j != self.line.stop_index and v_target < v - EPS_V and x - s > EPS_X:
+            if j != self.line.stop_index and (v_target < v - EPS_V or self.foot[j]) and x - s > EPS_X:
                 w = self.coast.w_at(j, x, s)
                 if w < best_w:
                     best_j, best_w = j, w
         if best_j < 0:
             return -1, 0.0, False
         x, v_t = self.line.target_x[best_j], self.line.target_v[best_j]
-        if v * v - v_t * v_t >= (best_w - v_t * v_t) * (1.0 - CURVE_ON_REL_TOL):
+        if self.foot[best_j]:
+            # a descent's curve lies below its target speed: the same share of the gap
+            on_curve = v * v - best_w >= (best_w - v_t * v_t) * CURVE_ON_REL_TOL
+        else:
+            on_curve = v * v - v_t * v_t >= (best_w - v_t * v_t) * (1.0 - CURVE_ON_REL_TOL)
+        if on_curve:
             return best_j, self.coast.chord_decel_m_s2(best_j, s, v, time_left_s, x, v_t), True
         return best_j, 0.0, False
 
@@ -1707,7 +1715,8 @@ class Run:
                 on_curve = a == -brake_decel
                 tau, event = t_target, (_TARGET_SPEED_REACHED if on_curve or v_target > 0.0 else _STOPPED)
         else:
-            if self.coasting_in and a < 0.0:
+            if self.coasting_in and a < 0.0 and not self.foot[target_j]:
+                # (a descent's foot is reached by position: it starts a gradient piece)
                 t_target = (v - self.line.target_v[target_j]) / -a
                 if t_target <= tau:
                     tau, event = t_target, _TARGET_SPEED_REACHED

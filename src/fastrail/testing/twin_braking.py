@@ -16,6 +16,53 @@ GRID_M = 1.0
 NO_CURVE_W = 1e300
 V_TOP_MARGIN = 1.05
 ON_CURVE_REL_TOL = 1e-4
+V_FLOOR_M_S = 1.0  # a descent's coasting curve ends below this speed
+FOOT_W_MARGIN = 1e-4  # a descent's foot is a target this share of v^2 below its limit
+
+
+def descent_feet(section, train):
+    """(x, v) of the foot of every steep descent: the end of a run of gradient pieces on each of which a
+    train coasting at the lowest limit over the piece (or its top speed) still speeds up -- the downhill
+    force larger than the running resistance -- with v the lowest such limit over the run (FOOT_W_MARGIN
+    of v^2 below it). None at the stop or within 1 m of a braking target."""
+    xs = [float(x) for x in section.grade_x_m] + [float(section.length_m)]
+    limits = list(zip([float(x) for x in section.limit_x_m], [float(v) for v in section.limit_v_m_s]))
+    mass_g = train.mass_kg * GRAVITY_M_S2
+    feet, run_v = [], math.inf
+    for i, grade in enumerate(float(g) for g in section.grade):
+        x0, x1 = xs[i], xs[i + 1]
+        steep = False
+        if x1 > x0:
+            ends = [x for x, _ in limits[1:]] + [math.inf]
+            v_l = min([train.speed_max_m_s] + [v for (x, v), end in zip(limits, ends) if x < x1 and end > x0])
+            cos_g = 1.0 / math.sqrt(1.0 + grade * grade)
+            steep = train.resistance_n(v_l, cos_g) + mass_g * grade * cos_g < 0.0
+            if steep:
+                run_v = min(run_v, v_l)
+        last = i + 1 == len(section.grade)
+        if math.isfinite(run_v) and (not steep or last):
+            x_foot = x1 if steep else x0
+            if x_foot < float(section.length_m) - 1.0 and all(abs(float(x) - x_foot) > 1.0 for x in section.target_x_m):
+                feet.append((x_foot, run_v * math.sqrt(1.0 - FOOT_W_MARGIN)))
+            run_v = math.inf
+    return feet
+
+
+class EcoTargets:
+    """A section as the eco family sees it: its braking targets and the foot of every steep descent
+    (``foot``), in order, the stop last."""
+
+    def __init__(self, section, train):
+        self._section = section
+        targets = [(float(x), float(v), False) for x, v in zip(section.target_x_m[:-1], section.target_v_m_s[:-1])]
+        targets += [(x, v, True) for x, v in descent_feet(section, train)]
+        targets.sort(key=lambda t: t[0])
+        self.target_x_m = [t[0] for t in targets] + [float(section.target_x_m[-1])]
+        self.target_v_m_s = [t[1] for t in targets] + [float(section.target_v_m_s[-1])]
+        self.foot = [t[2] for t in targets] + [False]
+
+    def __getattr__(self, name):
+        return getattr(self._section, name)
 
 
 def brake_caps(vehicle, effective_mass_kg):
@@ -47,8 +94,10 @@ class BrakingCurves:
         self.limit_v = [float(v) for v in section.limit_v_m_s]
         v_top = max(max(self.limit_v), float(section.v_start_m_s))
         self.curves = []
-        for x, v in zip(section.target_x_m, section.target_v_m_s):
-            cap = int(math.floor(max(float(x), 0.0) / self.h)) + 3
+        feet = getattr(section, "foot", [False] * len(section.target_x_m))
+        for x, v, foot in zip(section.target_x_m, section.target_v_m_s, feet):
+            # a descent's foot (the eco family's coasting target) has no braking curve: its one node
+            cap = 1 if foot else int(math.floor(max(float(x), 0.0) / self.h)) + 3
             self.curves.append(self._integrate(float(x), float(v), v_top, cap, section))
 
     def decel_m_s2(self, v, f_grad, cos_g):
@@ -64,7 +113,10 @@ class BrakingCurves:
             i += 1
         return self.limit_v[i]
 
-    def _integrate(self, x_end, v_end, v_top, cap, section):
+    def _integrate(self, x_end, v_end, v_top, cap, section, w_floor=-1.0):
+        """The curve backward from (x_end, v_end); with ``w_floor >= 0`` (coasting through a descent) a
+        deceleration that is not positive is followed (v^2 falls backward) down to ``w_floor``, and it ends
+        where a climb starts."""
         h = self.h
         w = v_end * v_end
         out = [w]
@@ -81,11 +133,14 @@ class BrakingCurves:
             while p > p_cell:
                 lo = max(p_cell, gx[i_g]) if i_g > 0 else p_cell
                 g = gg[i_g]
+                if w_floor >= 0.0 and g > 0.0:
+                    w = -1.0  # coasting into a descent: the curve ends where a climb starts
+                    break
                 cos_g = 1.0 / math.sqrt(1.0 + g * g)
                 f_grad = mass_g * g * cos_g
                 span = p - lo
                 k1 = 2.0 * self.decel_m_s2(math.sqrt(w), f_grad, cos_g)
-                if k1 <= 0.0:
+                if k1 <= 0.0 and w_floor < 0.0:
                     weak = True
                     break
                 w2 = max(w + 0.5 * span * k1, 0.0)
@@ -106,6 +161,8 @@ class BrakingCurves:
                     raise FastrailError(f"{section.origin} - {section.destination}: the brake cannot hold the train at "
                                         f"{v:.2f} m/s on the grade {gg[i_g]:+.4f} at {p:.0f} m")
                 out.append(NO_CURVE_W)
+                break
+            if w < w_floor:
                 break
             out.append(w)
             if w > w_stop or p_cell < 0.0:
@@ -222,7 +279,10 @@ class CoastingCurves(BrakingCurves):
         self.f_cap, self.p_cap = 0.0, 0.0
         v_top = max(max(self.limit_v), float(section.v_start_m_s))
         xs, vs = list(section.target_x_m), list(section.target_v_m_s)
+        feet = getattr(section, "foot", [False] * len(xs))
         self.curves = []
         for j, (x, v) in enumerate(zip(xs, vs)):
             cap = int(math.floor(max(float(x), 0.0) / self.h)) + 3
-            self.curves.append([] if j == len(xs) - 1 else self._integrate(float(x), float(v), v_top, cap, section))
+            w_floor = V_FLOOR_M_S * V_FLOOR_M_S if feet[j] else -1.0
+            self.curves.append([] if j == len(xs) - 1 else self._integrate(float(x), float(v), v_top, cap, section,
+                                                                          w_floor))
