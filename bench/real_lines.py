@@ -6,7 +6,7 @@ The simple test vehicle of tests/conftest.py (80 t, 600 kW, 90 kN) on the single
 tests/test_regimes.py and one with a 4 % climb before the stop, at the paper method's minimum running
 time x (1 + reserve): the energy of ``method="paper"`` and ``method="eco"`` above the DP reference
 (``fastrail.optimal_reference``, grid 40 m x 0.01 m/s^2, its cost on the 2x refined grid; "ref. change"
-is the change from the grid to the refined one). Negative gaps within the DP's grid error are the DP's
+is the change from the grid to the refined one; "ms": one optimise call, warm, the least of 3). Negative gaps within the DP's grid error are the DP's
 discretisation, not a heuristic below the optimum.
 """
 
@@ -43,18 +43,23 @@ def main():
                                      brake_decel_m_s2=0.8, davis_a_n=1500.0, davis_b_n_s_m=30.0, davis_c_n_s2_m2=5.0,
                                      efficiency=0.85, regen_fraction=args.regen, speed_max_m_s=40.0)
     print(f"simple vehicle, regen_fraction {args.regen}: energy above the DP reference [%]")
-    print(f"{'line':34s} {'reserve':>7s} {'paper':>8s} {'eco':>8s} {'ref. change':>11s} {'eco ms':>7s}")
+    print(f"{'line':34s} {'reserve':>7s} {'paper':>8s} {'eco':>8s} {'ref. change':>11s} {'paper ms':>8s} {'eco ms':>7s}")
     for name, track in LINES.items():
         for reserve in (float(r) for r in args.reserves.split(",")):
             t = fastrail.time_optimal(vehicle, track).sections[0].time_s * (1.0 + reserve)
-            paper = fastrail.optimise(vehicle, track, running_times_s=[t], n_jobs=1).sections[0]
-            t0 = time.perf_counter()
-            eco = fastrail.optimise(vehicle, track, running_times_s=[t], n_jobs=1, method="eco").sections[0]
-            ms = 1e3 * (time.perf_counter() - t0)
+            runs = {}
+            for method in ("paper", "eco"):  # once to compile, then the least of three (warm)
+                best = float("inf")
+                for _ in range(4):
+                    t0 = time.perf_counter()
+                    runs[method] = fastrail.optimise(vehicle, track, running_times_s=[t], n_jobs=1, method=method)
+                    best = min(best, 1e3 * (time.perf_counter() - t0))
+                runs[method + "_ms"] = best
+            paper, eco = runs["paper"].sections[0], runs["eco"].sections[0]
             ref = optimal_reference(vehicle, track, 0, t, grid=DPGrid(40.0, 0.01))
             gap = lambda e: 100.0 * (e / ref.refined_cost - 1.0)  # noqa: E731
             print(f"{name:34s} {reserve:7.2f} {gap(paper.energy_j):+8.2f} {gap(eco.energy_j):+8.2f} "
-                  f"{100.0 * ref.refinement_change:+11.2f} {ms:7.1f}", flush=True)
+                  f"{100.0 * ref.refinement_change:+11.2f} {runs['paper_ms']:8.1f} {runs['eco_ms']:7.1f}", flush=True)
 
 
 if __name__ == "__main__":

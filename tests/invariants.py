@@ -18,7 +18,8 @@ def limit_at(section, x):
     return section.limit_v_m_s[np.clip(i, 0, section.limit_v_m_s.size - 1)]
 
 
-def check_section(vehicle, section, res, target=None):
+def check_section(vehicle, section, res, target=None, curves=False):
+    """``curves``: braked along the real braking curves (``braking="curve"``, ``method="eco"``)."""
     tr = res.trajectory
     # the stop lands on the station (at rest, or at a benchmark line's arrival speed)
     assert abs(tr.s_end_m - section.length_m) <= STOP_TOL_M
@@ -65,17 +66,25 @@ def check_section(vehicle, section, res, target=None):
     if vehicle.is_electric:
         check_electric(vehicle, section, res)
         return
-    check_powertrain(vehicle, section, res)
+    check_powertrain(vehicle, section, res, curves)
 
 
-def check_powertrain(vehicle, section, res):
+def check_powertrain(vehicle, section, res, curves=False):
     tr = res.trajectory
     e, g = vehicle.engine, vehicle.gearbox
     traction = tr.traction_force_n > 0.0
     engaged = traction & np.isin(tr.regime, (ACCEL, CRUISE, BRAKE))
     # comfort: |a| <= a_max in traction, braking never harder than the planner's deceleration
     assert np.all(tr.a_m_s2[traction] <= vehicle.accel_max_m_s2 + 1e-9)
-    assert np.all(tr.a_m_s2 >= -vehicle.brake_decel_m_s2 * (1 + 1e-6) - 1e-9)
+    if curves:
+        # a braking curve brakes with the full brake force, and resistance and gradient on top of it; the
+        # last step into the stop runs the chord v^2 / 2 dx of its final millimetres (measured 3e-5 above
+        # the cap there, the paper's family on the curves alike)
+        meff = vehicle.rot_factor * vehicle.mass_kg
+        assert np.all(tr.braking_force_n[:-1] <= vehicle.brake_decel_m_s2 * meff * (1 + 1e-6) + 1e-9)
+        assert tr.braking_force_n[-1] <= vehicle.brake_decel_m_s2 * meff * (1 + 1e-4)
+    else:
+        assert np.all(tr.a_m_s2 >= -vehicle.brake_decel_m_s2 * (1 + 1e-6) - 1e-9)
     # traction within the adhesion cap
     assert np.all(tr.traction_force_n <= vehicle.traction_force_max_n * (1 + 1e-9))
     # engine between idle and maximum speed, never above its full-load torque

@@ -65,6 +65,24 @@ def test_method_is_checked():
         fastrail.SearchSettings(method="mareco")
     with pytest.raises(FastrailError, match="method"):
         fastrail.optimise(simple_vehicle(), DROP, n_jobs=1, method="fast")
+    with pytest.raises(FastrailError, match="coast_descents"):
+        fastrail.SearchSettings(method="eco", coast_descents="yes")
+
+
+def test_eco_takes_the_cheapest_of_its_variants_per_subsection():
+    """On the dip at a 5 % reserve coasting ahead of the descent to its foot's limit costs more than not
+    coasting ahead (measured +9.8 % and +6.5 % above the DP): ``optimise`` takes the cheaper, and never more
+    than the eco family without it or the paper's family on the braking curves."""
+    vehicle = VEHICLES["simple"]
+    t = fastrail.time_optimal(vehicle, DIP).sections[0].time_s * 1.05
+    eco = fastrail.optimise(vehicle, DIP, running_times_s=[t], n_jobs=1, method="eco").sections[0]
+    drops = fastrail.optimise(vehicle, DIP, running_times_s=[t], n_jobs=1,
+                              settings=fastrail.SearchSettings(method="eco", coast_descents=False)).sections[0]
+    curve = fastrail.optimise(vehicle, DIP, running_times_s=[t], n_jobs=1, braking="curve").sections[0]
+    assert eco.energy_j <= drops.energy_j and eco.energy_j <= curve.energy_j
+    assert abs(eco.time_s - t) <= fastrail.SearchSettings().time_tol_s
+    # and the trajectory is the chosen variant's run: its own totals
+    assert eco.energy_j == pytest.approx(drops.energy_j, rel=1e-12)
 
 
 def drop_runs(name, reserve):
@@ -146,7 +164,8 @@ NOT_YET = ("at a tight time the optimum coasts ahead of the descent less far: it
 @pytest.mark.parametrize("track, reserve", [
     (DESCENT, 0.10), (DESCENT, 0.20), (HUMP, 0.05), (HUMP, 0.10), (DIP, 0.20),
     # measured (bench/real_lines.py): the descent at 5 %: eco +4.6 % above the DP (the paper's family
-    # +9.5 %); the dip at 5 % and 10 %: eco +9.8 % and +1.03 % (the paper's +10.2 % and +18.6 %)
+    # +9.5 %); the dip at 5 % and 10 %: eco +6.5 % (its variant without coasting ahead of the descent) and
+    # +1.03 % (the paper's +10.2 % and +18.6 %)
     pytest.param(DESCENT, 0.05, marks=pytest.mark.xfail(strict=True, reason=NOT_YET)),
     pytest.param(DIP, 0.05, marks=pytest.mark.xfail(strict=True, reason=NOT_YET)),
     pytest.param(DIP, 0.10, marks=pytest.mark.xfail(strict=True, reason=NOT_YET)),
@@ -188,18 +207,20 @@ TWIN_VEHICLES = {**VEHICLES, "vt642": fastrail.load_vehicle("vt642")}
 
 
 @pytest.mark.parametrize("name", list(TWIN_VEHICLES))
-@pytest.mark.parametrize("track", [DROP, GRADED, DESCENT, DIP], ids=["drop", "graded", "descent", "dip"])
-def test_twin_equals_kernel(name, track):
+@pytest.mark.parametrize("track, kind", [(DROP, "eco"), (GRADED, "eco"), (DESCENT, "eco"), (DIP, "eco"),
+                                         (DIP, "eco-drops")],
+                         ids=["drop", "graded", "descent", "dip", "dip-without-coasting-ahead"])
+def test_twin_equals_kernel(name, track, kind):
     vehicle = TWIN_VEHICLES[name]
     sec = track.sections[0]
     veh = pack_vehicle(vehicle)
-    psec = packed_section(sec, vehicle, "eco")
+    psec = packed_section(sec, vehicle, kind)
     n = max_steps_for(sec)
     differs = 0
     for p_va, s_cr in [(1.0, NO_COAST), (0.8, 4500.0), (0.7, 1000.0), (0.6, NO_COAST), (0.5, 3000.0)]:
         rec = np.zeros((L.NREC, n))
         r = simulate(veh, psec, sec.length_m, p_va, s_cr, 1.0, 0.0, 0.5, n, rec)
-        ref, record = twin.simulate_reference(vehicle, sec, p_va, s_cr, braking="eco")
+        ref, record = twin.simulate_reference(vehicle, sec, p_va, s_cr, braking=kind)
         assert r.status == ref.status == 0
         assert r.steps == ref.steps
         for field in ("time_s", "cost", "traction_work_j", "braking_work_j", "s_end_m", "recuperated_j"):
@@ -234,3 +255,28 @@ def test_time_continuous_in_p_va_across_the_coasting_entry():
     e = np.array([r.cost for r in rs])
     assert np.max(np.abs(np.diff(t))) < 0.1  # ~0.02 s per step of p_va here; a missed cut jumps ~1 s
     assert np.max(np.abs(np.diff(e))) / e.mean() < 2e-3
+
+
+INVARIANT_VEHICLES = {**TWIN_VEHICLES, "vt642-hybrid": fastrail.load_vehicle("vt642-hybrid")}
+INVARIANT_TRACKS = {"dip": DIP, "descent": DESCENT, "hump": HUMP, "graded": GRADED}
+CHARGING_OVER_FULL_LOAD = pytest.mark.xfail(strict=True, reason=(
+    "found here, not the eco family's: a hybrid charging on top of traction (mode 4) asks the engine up to 4 % "
+    "above its full-load torque (1499 against 1444 Nm at low speed; method='paper' on this line and on the hump "
+    "alike); not investigated here (a fix may move Table II)"))
+
+
+@pytest.mark.parametrize("name, track", [
+    pytest.param(n, t, marks=CHARGING_OVER_FULL_LOAD) if (n, t) == ("vt642-hybrid", "descent") else (n, t)
+    for n in INVARIANT_VEHICLES for t in INVARIANT_TRACKS])
+def test_eco_runs_keep_the_invariants(name, track):
+    """Energy balance at the wheel, limits, the stop and the time on the graded shapes, every vehicle
+    kind (the hybrid also balances its SOC): coasting into drops and descents and rolling downhill book
+    no force and must still close the balance."""
+    from invariants import check_section
+
+    vehicle, line = INVARIANT_VEHICLES[name], INVARIANT_TRACKS[track]
+    journey = fastrail.optimise(vehicle, line, reserve=0.1, n_jobs=1, method="eco")
+    for sec, res in zip(line.sections, journey.sections):
+        check_section(vehicle, sec, res, target=res.target_time_s, curves=True)
+        if vehicle.hybrid_active:
+            assert abs(res.soc_end - res.soc_start) <= fastrail.SearchSettings().soc_tol

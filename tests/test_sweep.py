@@ -183,3 +183,26 @@ def test_sweep_of_electric_vehicles_equals_case_by_case(tmp_path, name):
         one = fastrail.optimise(name, trk, reserve=float(row["reserve"]), n_jobs=1)
         assert row["energy_kwh"] == pytest.approx(one.energy_kwh, rel=1e-12)
         assert np.isnan(row["fuel_l"])
+
+
+def test_a_sweep_with_other_settings_equals_case_by_case(tmp_path, vt642):
+    """The sweep's time-optimal runs (its targets and baseline) follow the settings as ``optimise`` does: the
+    eco family's and the braking curves' are the curves'. (They were the paper braking's: a sweep with
+    ``settings=SearchSettings(method="eco")`` then failed its cases here, the search unable to meet targets
+    below its own minimum times, and one with ``braking="curve"`` optimised other targets than ``optimise``.)"""
+    line = fastrail.Track(stations_m=[0.0, 3000.0, 7000.0],
+                          speed_limits=[(0.0, 4500.0, 100 / 3.6), (4500.0, 5500.0, 60 / 3.6), (5500.0, 7000.0, 100 / 3.6)],
+                          gradients=[(1000.0, 2500.0, -0.02), (4000.0, 6000.0, 0.01)], dwell_s=20.0)
+    for settings in (fastrail.SearchSettings(method="eco"), fastrail.SearchSettings(braking="curve")):
+        store = tmp_path / f"{settings.plan}.h5"
+        res = fastrail.sweep(vt642, line, {"reserve": [0.1, 0.2]}, store=store, n_jobs=1, progress=False,
+                             settings=settings)
+        assert (res.ran, res.failed) == (2, {}), (settings, res.failed)
+        table = read_sweep(store)
+        assert len(table) == 2
+        for row in table:
+            opt = fastrail.optimise(vt642, line, reserve=row["reserve"], n_jobs=1, settings=settings)
+            fast = fastrail.time_optimal(vt642, line, braking=settings.timing)
+            assert row["fuel_l"] == pytest.approx(opt.fuel_l, rel=1e-12), settings
+            assert row["time_s"] == pytest.approx(opt.time_s, rel=1e-12), settings
+            assert row["fuel_time_optimal_l"] == pytest.approx(fast.fuel_l, rel=1e-12), settings

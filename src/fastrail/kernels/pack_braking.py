@@ -38,7 +38,8 @@ from .section_records import CurveSection, EcoSection
 BRAKING_METHODS = ("paper", "curve")
 # what a packed section carries: a braking method's tables, or "eco" -- the curve method's plus the
 # coasting curves of the eco regime family (kernels.coasting)
-SECTION_KINDS = (*BRAKING_METHODS, "eco")
+SECTION_KINDS = (*BRAKING_METHODS, "eco", "eco-drops")  # "eco-drops": no coasting ahead of descents
+ECO_KINDS = ("eco", "eco-drops")
 
 
 def check_braking(braking):
@@ -66,7 +67,8 @@ def brake_law(vehicle):
 def packed_section(section, vehicle, braking="paper", q=1.0):
     """The packed section record (``kernels.section_records``) of ``section`` for ``braking``: :func:`fastrail.kernels.pack.pack_section` for
     ``"paper"``; for ``"curve"`` that plus the curve tables, built for ``vehicle`` at ``q``; for
-    ``"eco"`` (a SECTION_KINDS value: the eco regime family) that plus the coasting curves."""
+    ``"eco"`` (a SECTION_KINDS value: the eco regime family) that plus the coasting curves (``"eco-drops"``:
+    of the limit drops only, no descent's)."""
     base = pack_section(section)
     if braking not in SECTION_KINDS:
         check_braking(braking)
@@ -102,13 +104,21 @@ def packed_section(section, vehicle, braking="paper", q=1.0):
     if status != BUILD_OK:
         raise_brake_weak(section, law, tgt_x, base[5])
     assert law[KEY_Q] == q
-    if braking == "eco":
+    if braking in ECO_KINDS:
         key = np.full(N_COAST_KEY, np.nan)
         coast_offsets = np.concatenate([[0], np.cumsum(full)]).astype(np.float64)
         sec = EcoSection(*sec, np.zeros(int(coast_offsets[-1])), np.zeros(tgt_x.shape[0]), key, coast_offsets, foot)
         build_coast_curves(sec, body.rot_factor * body.mass_kg, body.mass_kg * body.gravity_m_s2, body.res_const_n,
                            body.res_linear_n_s_m, body.res_quad_n_s2_m2)
     return sec
+
+
+def has_descent_feet(section, vehicle):
+    """Whether the eco family coasts ahead of a steep descent on ``section`` (its packed section for
+    ``"eco"`` differs from the one for ``"eco-drops"``)."""
+    body = pack_vehicle(vehicle).body
+    return bool(descent_feet(pack_section(section), section.length_m, body.mass_kg * body.gravity_m_s2,
+                             body.res_const_n, body.res_linear_n_s_m, body.res_quad_n_s2_m2, body.speed_max_m_s))
 
 
 def raise_brake_weak(section, law, tgt_x, tgt_v):

@@ -51,8 +51,13 @@ class SearchSettings:
         (``fastrail.kernels.coasting``), and it never brakes to hold a speed below the limit: where
         holding would need the brake (a descent steeper than the coasting equilibrium) or the train
         runs above the hold speed, it rolls freely, braking only at the limit, until it is back at the
-        hold speed on track that slows it. It always brakes along the real braking curves (``braking``
-        is then ignored) and its minimum running times are the curve method's.
+        hold speed on track that slows it; ahead of a steep descent it coasts along the curve that reaches
+        the descent's foot at the limit (``coast_descents``). It always brakes along the real braking
+        curves (``braking`` is then ignored) and its minimum running times are the curve method's.
+        ``optimise`` takes per subsection the cheapest of the eco family, the eco family without coasting
+        ahead of descents (where the subsection has one) and the paper's family on the braking curves.
+    coast_descents : bool
+        The eco family coasts ahead of every steep descent (True) or only into limit drops (False).
     """
 
     p_tol: float = 1e-4
@@ -64,6 +69,7 @@ class SearchSettings:
     soc_tol: float = 1e-5
     braking: str = "paper"
     method: str = "paper"
+    coast_descents: bool = True
 
     def __post_init__(self):
         val.number("settings.p_tol", self.p_tol, 1e-9, 0.1)
@@ -74,6 +80,8 @@ class SearchSettings:
         val.integer("settings.max_iter", self.max_iter, 5, 10_000)
         val.number("settings.p_floor", self.p_floor, 0.001, 0.9)
         check_braking(self.braking)
+        if not isinstance(self.coast_descents, (bool, np.bool_)):
+            raise FastrailError(f"settings.coast_descents must be true or false, got {self.coast_descents!r}")
         if self.method not in METHODS:
             raise FastrailError(f"settings.method must be one of {', '.join(repr(m) for m in METHODS)}, "
                                 f"got {self.method!r}")
@@ -81,7 +89,9 @@ class SearchSettings:
     @property
     def plan(self):
         """What the planner's packed sections carry (``kernels.pack_braking.SECTION_KINDS``)."""
-        return "eco" if self.method == "eco" else self.braking
+        if self.method == "eco":
+            return "eco" if self.coast_descents else "eco-drops"
+        return self.braking
 
     @property
     def timing(self):

@@ -19,12 +19,21 @@ from ..kernels.codes import (
     SEARCH_TIME_JUMP,
 )
 from ..kernels.pack import max_steps_for, pack_vehicle
-from ..kernels.pack_braking import packed_section
+from ..kernels.pack_braking import has_descent_feet, packed_section
 from ..kernels.section import NO_COAST, run
 from ..results import JourneyResult
 from .inputs import as_settings, section_label
 from .energy_management import balance_journey
-from .sections import battery_sections, carry_deficits, fastest_rows, idle_fuel_rate_kg_s, search_rows, section_result
+from .sections import (
+    battery_sections,
+    carry_deficits,
+    fastest_rows,
+    idle_fuel_rate_kg_s,
+    optimise_items,
+    run_parallel,
+    search_rows,
+    section_result,
+)
 
 
 def dwell_totals(vehicle, track):
@@ -192,25 +201,40 @@ def uniform_targets(vehicle, track, total_time_s, q=1.0, settings=None):
     return targets
 
 def eco_fallback(vehicle, track, targets, n_jobs, q, braking, settings, rows):
-    """Per subsection, the cheaper of the eco family and the paper's family on the same real braking
-    curves (``braking="curve"``).
+    """Per subsection, the cheapest of the eco family, the eco family without coasting ahead of descents
+    (``"eco-drops"``, where the subsection has a steep descent) and the paper's family on the same real
+    braking curves (``braking="curve"``).
 
     The eco family coasts into every limit drop, so its fastest run is slower than the minimum time:
     a time it cannot meet (or whose time jumps) runs the curve method's paper family; where that is
     cheaper (a tight time: the optimum coasts and then brakes into the drop) it is taken too.
-    Returns (rows, section kinds); costs two searches per subsection.
+    Returns (rows, section kinds); costs two searches per subsection, three on one with a steep descent.
     """
     kinds = [settings.plan] * len(rows)
-    curve = dataclasses.replace(settings, method="paper", braking="curve")
-    alt = search_rows(vehicle, track, targets, n_jobs, q, braking, curve)
     rows = list(rows)
-    for i, (row, other) in enumerate(zip(rows, alt)):
-        if row.status == SEARCH_OK:
-            take = other.status == SEARCH_OK and other.cost < row.cost
-        else:
-            take = row.status in (SEARCH_INFEASIBLE, SEARCH_TIME_JUMP)
-        if take:
-            rows[i], kinds[i] = other, "curve"
+    alternatives = []
+    if settings.coast_descents:
+        # coasting ahead of a descent reaches its foot at the limit: at a tight time the optimum coasts less
+        # far, and not at all is then the better of the two (measured on a dip at 5 %: 9.8 % against 6.5 %
+        # above the DP); only where the subsection has a steep descent (elsewhere the two are one family)
+        planner = vehicle.planning_vehicle()
+        steep = [i for i, sec in enumerate(track.sections) if has_descent_feet(sec, planner)]
+        alternatives.append(("eco-drops", dataclasses.replace(settings, coast_descents=False), steep))
+    alternatives.append(("curve", dataclasses.replace(settings, method="paper", braking="curve"), range(len(rows))))
+    for kind, alt_settings, where in alternatives:
+        where = list(where)
+        if not where:
+            continue
+        items = [(track.sections[i], targets[i]) for i in where]
+        alt = run_parallel(optimise_items, items, n_jobs, vehicle.planning_vehicle(), q, braking, alt_settings)
+        for i, other in zip(where, alt):
+            row = rows[i]
+            if row.status == SEARCH_OK:
+                take = other.status == SEARCH_OK and other.cost < row.cost
+            else:
+                take = row.status in (SEARCH_INFEASIBLE, SEARCH_TIME_JUMP)
+            if take:
+                rows[i], kinds[i] = other, kind
     return rows, kinds
 
 

@@ -27,7 +27,7 @@ from .. import validation as val
 from ..errors import FastrailError, InfeasibleError, SimulationError
 from ..io.sweep_store import Store, plain, read_sweep
 from ..solve.inputs import SearchSettings, as_track, as_vehicle, check_reserve
-from ..solve.journey import reachable_targets, running_time_targets
+from ..solve.journey import eco_fallback, reachable_targets, running_time_targets
 from ..solve.sections import fastest_rows, idle_fuel_rate_kg_s, optimise_chunk
 from ..vehicles.hybrid import HybridVehicle
 
@@ -184,12 +184,14 @@ def journey_summary(vehicle, track, reserve, braking, settings):
     """Totals and per-subsection results of one case, without trajectories (the sweep's lean path)."""
     if vehicle.is_electric:
         return _electric_summary(vehicle, track, reserve, braking, settings)
-    fastest = fastest_rows(vehicle, track)
+    fastest = fastest_rows(vehicle, track, 1.0, settings.timing)  # as optimise's: the settings' braking
     if isinstance(vehicle, HybridVehicle):
         targets = running_time_targets(vehicle, track, reserve, settings=settings)  # the diesel's running times
     else:
         targets = reachable_targets(vehicle, track, [t * (1.0 + reserve) for t, _ in fastest], 1.0, settings)
     rows = optimise_chunk(vehicle, list(track.sections), targets, 1.0, braking, settings)
+    if settings.method == "eco":
+        rows, _ = eco_fallback(vehicle, track, targets, 1, 1.0, braking, settings, rows)  # as optimise's
     dwell = sum(s.dwell_after_s for s in track.sections)
     dwell_fuel = idle_fuel_rate_kg_s(vehicle) * dwell
     standing = vehicle.fastest_vehicle()

@@ -1463,9 +1463,10 @@ class Run:
             section = EcoTargets(section, self.train)  # the eco family also coasts into every steep descent
         self.foot = getattr(section, "foot", None)
         # "curve": braking curves from the real brake (twin_braking); "paper": parabolae at b
-        self.curves = BrakingCurves(vehicle, section, q, self.train) if braking in ("curve", "eco") else None
+        self.curves = BrakingCurves(vehicle, section, q, self.train) if braking in ("curve", "eco", "eco-drops") else None
         # "eco": the regime family that coasts along a limit drop's coasting curve into it (twin_braking)
-        self.coast = CoastingCurves(vehicle, section, self.train) if braking == "eco" else None
+        # ("eco-drops": the same family without coasting ahead of descents)
+        self.coast = CoastingCurves(vehicle, section, self.train) if braking in ("eco", "eco-drops") else None
         self.coasting_in = False
         # "eco": rolling freely (regime COAST) where holding the speed would need the brake
         self.floating = False
@@ -2018,8 +2019,10 @@ def simulate_reference(vehicle, section, p_va, s_cr, q=1.0, max_steps=None, x=0.
     float64 arrays. ``max_steps`` defaults to ``fastrail.kernels.pack.max_steps_for(section)``; ``x`` is
     the boosting factor of eq. (9) and ``soc0`` the starting SOC (the battery's ``soc_start`` by
     default); a vehicle without an active battery ignores ``x`` and returns ``soc0`` unchanged.
-    ``braking`` is the method: ``"paper"`` (constant deceleration), ``"curve"`` (twin_braking) or ``"eco"``
-    (the eco regime family: curve braking plus coasting into every limit drop).
+    ``braking`` is the method: ``"paper"`` (constant deceleration), ``"curve"`` (twin_braking), ``"eco"``
+    (the eco regime family: curve braking, coasting into every limit drop and ahead of every steep descent,
+    rolling freely where holding the speed would need the brake) or ``"eco-drops"`` (the same without coasting
+    ahead of descents).
     """
     if max_steps is None:
         max_steps = max_steps_for(section)
