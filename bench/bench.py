@@ -79,8 +79,8 @@ def ns_per_step(vehicle, track, repeat, x=0.0, soc0=0.5):
 def evaluations_per_s(vehicle, track, repeat):
     """Subsection evaluations per second inside the compiled searches (one Table I optimisation)."""
     veh = pack_vehicle(vehicle)
-    fast = fastrail.time_optimal(vehicle, track)
-    s = fastrail.SearchSettings()
+    fast = fastrail.time_optimal(vehicle, track, method="paper")
+    s = fastrail.SearchSettings(method="paper")
     items = [(pack_section(sec), sec.length_m, 1.1 * f.time_s, pack_limits(s, max_steps_for(sec)))
              for sec, f in zip(track.sections, fast.sections)]
     sims = []
@@ -97,8 +97,8 @@ def evaluations_per_s(vehicle, track, repeat):
 
 def table_i_warm(vehicle, track, n_jobs, repeat):
     def go():
-        fastrail.time_optimal(vehicle, track)
-        fastrail.optimise(vehicle, track, reserve=0.10, n_jobs=n_jobs)
+        fastrail.time_optimal(vehicle, track, method="paper")
+        fastrail.optimise(vehicle, track, reserve=0.10, n_jobs=n_jobs, method="paper")
 
     return median_time(go, repeat)
 
@@ -106,7 +106,7 @@ def table_i_warm(vehicle, track, n_jobs, repeat):
 def hybrid_warm(hybrid, track, n_jobs, repeat, braking):
     """A whole Hybrid 1 or Hybrid 2 journey (26 subsections), warm."""
     return median_time(lambda: fastrail.optimise(hybrid, track, reserve=0.10, n_jobs=n_jobs,
-                                                 optimise_braking=braking), repeat)
+                                                 optimise_braking=braking, method="paper"), repeat)
 
 
 _COLD = """
@@ -115,7 +115,7 @@ t0 = time.perf_counter()
 import fastrail
 t1 = time.perf_counter()
 v = fastrail.load_vehicle("vt642"); tr = fastrail.load_track("maintalbahn")
-fastrail.time_optimal(v, tr); fastrail.optimise(v, tr, reserve=0.10, n_jobs={jobs})
+fastrail.time_optimal(v, tr, method="paper"); fastrail.optimise(v, tr, reserve=0.10, n_jobs={jobs}, method="paper")
 t2 = time.perf_counter()
 print(t1 - t0, t2 - t1)
 """

@@ -33,11 +33,11 @@ def main(argv=None):
           f"{'V optimal [l]':>15}{'saving [%]':>12}")
     for name, braking in (("vt642", False), ("vt642-hybrid", False), ("vt642-hybrid", True)):
         veh = fastrail.load_vehicle(name)
-        t_u = median_time(lambda: fastrail.optimise(veh, track, n_jobs=args.jobs, optimise_braking=braking),
+        t_u = median_time(lambda: fastrail.optimise(veh, track, n_jobs=args.jobs, optimise_braking=braking, method="paper"),
                           args.repeat)
-        t_a = median_time(lambda: fastrail.allocate_time(veh, track, n_jobs=args.jobs, optimise_braking=braking),
+        t_a = median_time(lambda: fastrail.allocate_time(veh, track, n_jobs=args.jobs, optimise_braking=braking, method="paper"),
                           args.repeat)
-        a = fastrail.allocate_time(veh, track, n_jobs=args.jobs, optimise_braking=braking)
+        a = fastrail.allocate_time(veh, track, n_jobs=args.jobs, optimise_braking=braking, method="paper")
         label = name + (" (q opt.)" if braking else "")
         print(f"{label:<22}{t_u:>12.3f}{t_a:>12.3f}{t_a / t_u:>8.2f}{a.uniform.fuel_l:>15.2f}{a.optimal.fuel_l:>15.2f}"
               f"{a.extra_saving_pct:>12.2f}")

@@ -36,7 +36,7 @@ except ImportError:  # checkouts before the package layout
 v = fastrail.load_vehicle("vt642")
 t = fastrail.load_track("maintalbahn")
 t0 = time.perf_counter()
-fastrail.optimise(v, t, reserve=0.1, n_jobs=2)
+fastrail.optimise(v, t, reserve=0.1, n_jobs=2, method="paper")
 first_optimise_s = time.perf_counter() - t0
 sec = t.sections[3]
 veh, psec, n = pack_vehicle(v), pack_section(sec), max_steps_for(sec)
@@ -53,11 +53,11 @@ def median_us(fn, calls):
     return statistics.median(out)
 
 
-api = median_us(lambda: fastrail.evaluate_section(v, t, 3, 0.8), 300)
+api = median_us(lambda: fastrail.evaluate_section(v, t, 3, 0.8, method="paper"), 300)
 kernel = median_us(lambda: run(veh, psec, sec.length_m, 0.8, NO_COAST, 1.0, 0.0, 0.5, n), 300)
-sim_s = fastrail.evaluate_section(v, t, 3, 0.8).time_s
-journey = median_us(lambda: fastrail.time_optimal(v, t), 5) / 1e3
-warm = {n: median_us(lambda: fastrail.optimise(v, t, reserve=0.1, n_jobs=n), 5) / 1e3 for n in (1, 2)}
+sim_s = fastrail.evaluate_section(v, t, 3, 0.8, method="paper").time_s
+journey = median_us(lambda: fastrail.time_optimal(v, t, method="paper"), 5) / 1e3
+warm = {n: median_us(lambda: fastrail.optimise(v, t, reserve=0.1, n_jobs=n, method="paper"), 5) / 1e3 for n in (1, 2)}
 print(json.dumps({"evaluate_section_us": api, "compiled_run_us": kernel, "overhead_us": api - kernel,
                   "sim_s_per_wall_s": sim_s / (api * 1e-6), "time_optimal_ms": journey,
                   "first_optimise_2_jobs_s": first_optimise_s, "optimise_1_job_warm_ms": warm[1],

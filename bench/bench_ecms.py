@@ -23,7 +23,7 @@ def main():
     ns_e, _ = ns_per_step(hybrid.replace(strategy="ecms"), track, args.repeat, x=0.0, soc0=soc0)
     print(f"ns/step over {steps} steps: constant x=0.3 {ns_c:.1f}, ECMS x=0 {ns_e:.1f} (ratio {ns_e / ns_c:.2f})")
     for strategy, balance in COMBINATIONS:
-        t = median_time(lambda: fastrail.optimise(hybrid, track, n_jobs=2, strategy=strategy, soc_balance=balance),
+        t = median_time(lambda: fastrail.optimise(hybrid, track, n_jobs=2, strategy=strategy, soc_balance=balance, method="paper"),
                         max(1, args.repeat // 2))
         print(f"journey {strategy:<9} {balance:<11} n_jobs=2: {t:.2f} s")
 

@@ -69,8 +69,8 @@ except ImportError:  # checkouts before the package layout
     from fastrail.packing import max_steps_for, pack_section, pack_vehicle
 t1 = time.perf_counter()
 track = fastrail.load_track("maintalbahn")
-fastrail.time_optimal(fastrail.load_vehicle("vt642"), track)
-fastrail.optimise(fastrail.load_vehicle("vt642"), track, reserve=0.10, n_jobs=1)
+fastrail.time_optimal(fastrail.load_vehicle("vt642"), track, method="paper")
+fastrail.optimise(fastrail.load_vehicle("vt642"), track, reserve=0.10, n_jobs=1, method="paper")
 t2 = time.perf_counter()
 sec = track.sections[0]
 for v in (SIMPLE, fastrail.load_vehicle("vt642-hybrid")):

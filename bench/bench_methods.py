@@ -1,5 +1,6 @@
-"""Warm times of the other compiled families side by side with another checkout: the eco method and the
-braking-curve method on the diesel Table I journey, and the DP reference of one subsection.
+"""Warm times of the compiled families side by side with another checkout: the paper method, the eco method
+and the braking-curve method on the diesel Table I journey, the paper and eco methods on Hybrid 1, and the
+DP reference of one subsection; and per checkout the eco family's time over the paper method's.
 
     python bench/bench_methods.py --ref /path/to/other/checkout [--rounds 5] [--repeat 3]
 
@@ -18,9 +19,13 @@ import json, time
 import fastrail
 from fastrail.studies.optimal_reference import minimum_running_time_s
 v, t = fastrail.load_vehicle("vt642"), fastrail.load_track("maintalbahn")
+h = fastrail.load_vehicle("vt642-hybrid")
 cases = {
+    "paper_journey": lambda: fastrail.optimise(v, t, reserve=0.1, n_jobs=1, method="paper").fuel_l,
     "eco_journey": lambda: fastrail.optimise(v, t, reserve=0.1, n_jobs=1, method="eco").fuel_l,
-    "curve_journey": lambda: fastrail.optimise(v, t, reserve=0.1, n_jobs=1, braking="curve").fuel_l,
+    "curve_journey": lambda: fastrail.optimise(v, t, reserve=0.1, n_jobs=1, braking="curve", method="paper").fuel_l,
+    "paper_hybrid_journey": lambda: fastrail.optimise(h, t, reserve=0.1, n_jobs=1, method="paper").fuel_l,
+    "eco_hybrid_journey": lambda: fastrail.optimise(h, t, reserve=0.1, n_jobs=1, method="eco").fuel_l,
     "dp_subsection": lambda: fastrail.optimal_reference(v, t, 1, 1.1 * minimum_running_time_s(v, t, 1),
                                                         refine=False).cost,
 }
@@ -60,6 +65,15 @@ def main(argv=None):
         s = summary[k]
         print(f"{k:16} ref {s['ref_least_s']:.3f} s  new {s['new_least_s']:.3f} s  ratio {s['ratio_median']:.3f} "
               f"({s['ratio_min']:.3f}-{s['ratio_max']:.3f})  totals {s['ref_total']!r} / {s['new_total']!r}")
+    for prefix in ("", "hybrid_"):
+        eco, paper = f"eco_{prefix}journey", f"paper_{prefix}journey"
+        if eco in summary and paper in summary:
+            # eco / paper within one checkout, round by round (the issue's "at most 3x the paper method")
+            for side, at in (("ref", 0), ("new", 1)):
+                per = [pair[at][eco][0] / pair[at][paper][0] for pair in rounds]
+                summary[f"eco_over_paper_{prefix}{side}"] = statistics.median(per)
+                print(f"eco / paper {prefix or 'diesel_'}journey, {side}: {statistics.median(per):.2f} "
+                      f"({min(per):.2f}-{max(per):.2f})")
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(summary, fh, indent=1)

@@ -193,12 +193,12 @@ def subsection_steps():
 
     track = fastrail.load_track("maintalbahn")
     vehicle = fastrail.load_vehicle("vt642").on_line(track.max_limit_m_s)
-    journey = fastrail.optimise(vehicle, track, reserve=0.10, n_jobs=1)
+    journey = fastrail.optimise(vehicle, track, reserve=0.10, n_jobs=1, method="paper")
     veh = pack_vehicle(vehicle)
     totals = {"departure": 0, "restart": 0, "between": 0}
     for sec, row in zip(track.sections, journey.sections):
         psec = packed_section(sec, vehicle, "paper", 1.0)
-        lim = pack_limits(SearchSettings(), max_steps_for(sec))
+        lim = pack_limits(SearchSettings(method="paper"), max_steps_for(sec))
         found = {}
         for mode in totals:
             rp = _Replay(veh, psec, sec.length_m, row.target_time_s, lim, mode)

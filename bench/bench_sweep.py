@@ -32,7 +32,7 @@ def _grid(n):
 def rate(vehicle, n, n_jobs, braking=False, backend="threads"):
     with tempfile.TemporaryDirectory() as tmp:
         res = fastrail.sweep(vehicle, "maintalbahn", _grid(n), store=os.path.join(tmp, "s.h5"), n_jobs=n_jobs,
-                             progress=False, optimise_braking=braking, backend=backend)
+                             progress=False, optimise_braking=braking, backend=backend, settings=fastrail.SearchSettings(method="paper"))
         assert not res.failed, res.failed
         return res.ran / res.wall_s
 
@@ -42,7 +42,8 @@ import resource, sys, tempfile, os, numpy as np, fastrail
 n = int(sys.argv[1])
 grid = {{"reserve": np.linspace(0.02, 0.30, 10).tolist(), "vehicle.mass_kg": np.linspace(72000.0, 88000.0, n // 10).tolist()}}
 with tempfile.TemporaryDirectory() as tmp:
-    fastrail.sweep("vt642", "maintalbahn", grid, store=os.path.join(tmp, "s.h5"), n_jobs={jobs}, progress=False)
+    fastrail.sweep("vt642", "maintalbahn", grid, store=os.path.join(tmp, "s.h5"), n_jobs={jobs}, progress=False,
+                   settings=fastrail.SearchSettings(method="paper"))
 print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0)
 """
 
@@ -55,7 +56,7 @@ t_import = time.perf_counter() - t0
 grid = {{"reserve": np.linspace(0.02, 0.30, 10).tolist(), "vehicle.mass_kg": np.linspace(72000.0, 88000.0, 4).tolist()}}
 with tempfile.TemporaryDirectory() as tmp:
     res = fastrail.sweep("{vehicle}", "maintalbahn", grid, store=os.path.join(tmp, "s.h5"), n_jobs=2, progress=False,
-                         backend="{backend}")
+                         backend="{backend}", settings=fastrail.SearchSettings(method="paper"))
 assert res.ran == 40, res.failed
 print(t_import, time.perf_counter() - t0)
 """

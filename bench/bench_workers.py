@@ -26,11 +26,11 @@ out = {}
 for name, vehicle, repeat in (("diesel", "vt642", 15), ("hybrid-1", "vt642-hybrid", 7)):
     veh = fastrail.load_vehicle(vehicle)
     for n_jobs in (1, 2):
-        fastrail.optimise(veh, track, reserve=0.10, n_jobs=n_jobs)
+        fastrail.optimise(veh, track, reserve=0.10, n_jobs=n_jobs, method="paper")
         times = []
         for _ in range(repeat):
             t0 = time.perf_counter()
-            fastrail.optimise(veh, track, reserve=0.10, n_jobs=n_jobs)
+            fastrail.optimise(veh, track, reserve=0.10, n_jobs=n_jobs, method="paper")
             times.append(time.perf_counter() - t0)
         out[f"{name}, {n_jobs} worker(s), ms"] = 1000 * statistics.median(times)
 print(json.dumps(out))

@@ -23,8 +23,8 @@ def table_i():
     rows = {}
     for br in ("paper", "curve"):
         t0 = time.perf_counter()
-        f = fastrail.time_optimal(veh, trk, braking=br)
-        o = fastrail.optimise(veh, trk, reserve=0.10, n_jobs=1, braking=br)
+        f = fastrail.time_optimal(veh, trk, braking=br, method="paper")
+        o = fastrail.optimise(veh, trk, reserve=0.10, n_jobs=1, braking=br, method="paper")
         rows[br] = (f, o)
         print(f"Table I, braking={br}: time-optimal {f.distance_m:.0f} m {f.time_s:.1f} s {f.fuel_l:.2f} l | "
               f"fuel-optimised {o.time_s:.1f} s {o.fuel_l:.2f} l, saving {o.saving_vs(f):.2f} % "
@@ -42,7 +42,7 @@ def intercity():
     veh = INTERCITY.on_line(160 * KMH)
     ode = sum(ode_minimum_time_s(veh, s) for s in INTERCITY_LINE.sections)
     for br in ("paper", "curve"):
-        t = fastrail.time_optimal(INTERCITY, INTERCITY_LINE, braking=br).running_time_s
+        t = fastrail.time_optimal(INTERCITY, INTERCITY_LINE, braking=br, method="paper").running_time_s
         print(f"regen-only intercity, 48 km: braking={br} minimum {t:.1f} s, ODE {ode:.1f} s ({t / ode - 1:+.2%})")
 
 

@@ -180,16 +180,16 @@ def step_time(veh, trk):
     print(f"time: dwell {trk.dwell_total_s():.0f} s over {len(trk.sections) - 1} stops (from Table I); built-up "
           f"limit of the shipped profile 60 km/h")
     for v in (50, 70):
-        alt = fastrail.time_optimal(veh, with_town_limit(trk, v))
+        alt = fastrail.time_optimal(veh, with_town_limit(trk, v), method="paper")
         print(f"  built-up limit {v} km/h instead: {alt.time_s:.0f} s")
     light = veh.replace(mass_kg=72000.0)
-    r72 = fastrail.time_optimal(light, trk)
-    eta72 = brentq(lambda e: fastrail.time_optimal(with_values(light, indicated_efficiency=e), trk).fuel_l
+    r72 = fastrail.time_optimal(light, trk, method="paper")
+    eta72 = brentq(lambda e: fastrail.time_optimal(with_values(light, indicated_efficiency=e), trk, method="paper").fuel_l
                    - PAPER_FUEL_L, *RANGES["indicated_efficiency"], xtol=1e-4)
     e72 = with_values(light, indicated_efficiency=eta72).engine
     print(f"  mass 72 t instead of 88 t: {r72.time_s:.0f} s, {r72.fuel_l:.1f} l; 96.0 l would need indicated efficiency "
           f"{eta72:.3f}, {full_load_bsfc_g_kwh(e72, 1500.0):.0f}-{full_load_bsfc_g_kwh(e72, 2100.0):.0f} g/kWh at full load")
-    r = fastrail.time_optimal(veh, trk)
+    r = fastrail.time_optimal(veh, trk, method="paper")
     print(f"  time-optimal: {r.time_s:.0f} s ({100 * (r.time_s / PAPER_TIME_S - 1):+.1f} % against {PAPER_TIME_S:.0f} s)"
           f", {r.fuel_l:.2f} l before (b)")
     return r
@@ -198,11 +198,11 @@ def step_time(veh, trk):
 def step_b(veh, trk):
     """The fuel-map level for 96.0 l in the time-optimal run (bisection; clean to re-run)."""
     lo, hi = RANGES["indicated_efficiency"]
-    eta = brentq(lambda e: fastrail.time_optimal(with_values(veh, indicated_efficiency=e), trk).fuel_l - PAPER_FUEL_L,
+    eta = brentq(lambda e: fastrail.time_optimal(with_values(veh, indicated_efficiency=e), trk, method="paper").fuel_l - PAPER_FUEL_L,
                  lo, hi, xtol=1e-5)
     eta = round(eta, 4)
     veh = with_values(veh, indicated_efficiency=eta)
-    r = fastrail.time_optimal(veh, trk)
+    r = fastrail.time_optimal(veh, trk, method="paper")
     print(f"(b) indicated efficiency {eta:.4f} (range {lo}-{hi}; fact sheet 0.44) -> time-optimal {r.time_s:.0f} s, "
           f"{r.fuel_l:.2f} l; full-load BSFC {full_load_bsfc_g_kwh(veh.engine, 1500.0):.0f} g/kWh at 1500 rpm, "
           f"{full_load_bsfc_g_kwh(veh.engine, 2100.0):.0f} g/kWh at 2100 rpm")

@@ -72,7 +72,7 @@ from fastrail.track import KMH
 KINDS = ("vt642", "vt642-hybrid", "simple", "electric-friction", "electric-regen-only", "battery-electric",
          "diesel-electric")
 KIND_IDS = {k: i for i, k in enumerate(KINDS)}
-SETTINGS = fastrail.SearchSettings()
+SETTINGS = fastrail.SearchSettings(method="paper")
 G = 9.81
 
 OUTCOMES = ("optimised", "soc-carried", "missed-time", "soc-unbalanced", "refused-feasible", "refused-infeasible",
@@ -203,10 +203,10 @@ def run_journey(rec):
             rec.update(outcome="vehicle-refused", message=str(err), exception=type(err).__name__)
             return rec
         track = build_track(rec["track"])
-        timing = fastrail.time_optimal(vehicle.timing_vehicle(), track)
+        timing = fastrail.time_optimal(vehicle.timing_vehicle(), track, method="paper")
         targets = [s.time_s * (1.0 + rec["reserve"]) for s in timing.sections]
-        own = [s.time_s for s in fastrail.time_optimal(vehicle, track).sections]
-        opt = fastrail.optimise(vehicle, track, reserve=rec["reserve"], n_jobs=1)
+        own = [s.time_s for s in fastrail.time_optimal(vehicle, track, method="paper").sections]
+        opt = fastrail.optimise(vehicle, track, reserve=rec["reserve"], n_jobs=1, method="paper")
     except (fastrail.FastrailError, fastrail.SimulationError) as err:
         rec.update(outcome=_refusal(rec, err, own, targets), message=str(err), exception=type(err).__name__)
         return rec

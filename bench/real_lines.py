@@ -46,7 +46,7 @@ def main():
     print(f"{'line':34s} {'reserve':>7s} {'paper':>8s} {'eco':>8s} {'ref. change':>11s} {'paper ms':>8s} {'eco ms':>7s}")
     for name, track in LINES.items():
         for reserve in (float(r) for r in args.reserves.split(",")):
-            t = fastrail.time_optimal(vehicle, track).sections[0].time_s * (1.0 + reserve)
+            t = fastrail.time_optimal(vehicle, track, method="paper").sections[0].time_s * (1.0 + reserve)
             runs = {}
             for method in ("paper", "eco"):  # once to compile, then the least of three (warm)
                 best = float("inf")

@@ -17,12 +17,12 @@ def maintalbahn():
 
 @pytest.fixture(scope="session")
 def time_optimal_journey(vt642, maintalbahn):
-    return fastrail.time_optimal(vt642, maintalbahn)
+    return fastrail.time_optimal(vt642, maintalbahn, method="paper")
 
 
 @pytest.fixture(scope="session")
 def optimised_journey(vt642, maintalbahn):
-    return fastrail.optimise(vt642, maintalbahn, reserve=0.10, n_jobs=1)
+    return fastrail.optimise(vt642, maintalbahn, reserve=0.10, n_jobs=1, method="paper")
 
 
 def simple_vehicle(**changes):

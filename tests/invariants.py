@@ -2,6 +2,7 @@
 
 import numpy as np
 
+from fastrail.kernels.braking import CURVE_STEP_M
 from fastrail.kernels.codes import ACCEL, BRAKE, CRUISE
 from fastrail.kernels.pack import pack_vehicle
 from fastrail.vehicles.components import RPM
@@ -77,12 +78,15 @@ def check_powertrain(vehicle, section, res, curves=False):
     # comfort: |a| <= a_max in traction, braking never harder than the planner's deceleration
     assert np.all(tr.a_m_s2[traction] <= vehicle.accel_max_m_s2 + 1e-9)
     if curves:
-        # a braking curve brakes with the full brake force, and resistance and gradient on top of it; the
-        # last step into the stop runs the chord v^2 / 2 dx of its final millimetres (measured 3e-5 above
-        # the cap there, the paper's family on the curves alike)
+        # a braking curve brakes with the full brake force, and resistance and gradient on top of it; in the
+        # curve's last cell before the stop (CURVE_STEP_M) the train runs the cell's chord v^2 / 2 dx, its mean
+        # deceleration, while the resistance falls with v (measured up to 3e-5 above the cap there, on the
+        # last step and on a full step ending in that cell, the paper's family on the curves alike)
         meff = vehicle.rot_factor * vehicle.mass_kg
-        assert np.all(tr.braking_force_n[:-1] <= vehicle.brake_decel_m_s2 * meff * (1 + 1e-6) + 1e-9)
-        assert tr.braking_force_n[-1] <= vehicle.brake_decel_m_s2 * meff * (1 + 1e-4)
+        cap = vehicle.brake_decel_m_s2 * meff
+        last_cell = np.append(tr.s_m[1:], tr.s_end_m) >= section.length_m - CURVE_STEP_M
+        assert np.all(tr.braking_force_n[~last_cell] <= cap * (1 + 1e-6) + 1e-9)
+        assert np.all(tr.braking_force_n[last_cell] <= cap * (1 + 1e-4))
     else:
         assert np.all(tr.a_m_s2 >= -vehicle.brake_decel_m_s2 * (1 + 1e-6) - 1e-9)
     # traction within the adhesion cap

@@ -12,7 +12,7 @@ from fastrail.kernels.codes import CRUISE
 from fastrail.track import KMH
 from invariants import check_section
 
-SETTINGS = fastrail.SearchSettings(p_tol=1e-6)
+SETTINGS = fastrail.SearchSettings(p_tol=1e-6, method="paper")
 
 
 def _level_two_runs():
@@ -31,7 +31,7 @@ def level_allocation():
 @pytest.fixture(scope="module")
 def graded_allocation(graded_line):
     veh = fastrail.load_vehicle("vt642")
-    return veh, graded_line, allocate_time(veh, graded_line, reserve=0.10, n_jobs=1)
+    return veh, graded_line, allocate_time(veh, graded_line, reserve=0.10, n_jobs=1, method="paper")
 
 
 @pytest.fixture(scope="module")
@@ -41,7 +41,7 @@ def mixed_allocation():
                          speed_limits=[(0.0, 3000.0, 60 * KMH), (3000.0, 9000.0, 120 * KMH)],
                          gradients=[(3500.0, 6000.0, 0.01)], return_journey=False)
     veh = fastrail.load_vehicle("vt642")
-    return veh, trk, allocate_time(veh, trk, reserve=0.10, n_jobs=1)
+    return veh, trk, allocate_time(veh, trk, reserve=0.10, n_jobs=1, method="paper")
 
 
 def test_marginal_energy_per_second_follows_optimal_control():
@@ -105,7 +105,7 @@ def test_builtin_line_diesel_and_hybrid():
     done = {}
     for name in ("vt642", "vt642-hybrid"):
         veh = fastrail.load_vehicle(name)
-        a = done[name] = allocate_time(veh, trk, n_jobs=2)
+        a = done[name] = allocate_time(veh, trk, n_jobs=2, method="paper")
         assert not a.fallback
         assert a.optimal.fuel_l < a.uniform.fuel_l
         assert a.optimal.running_time_s == pytest.approx(a.uniform.running_time_s, abs=0.03)
@@ -115,18 +115,18 @@ def test_builtin_line_diesel_and_hybrid():
                 assert res.soc_end == pytest.approx(res.soc_start, abs=2e-5)
     # the same through optimise(), with the total stated explicitly
     veh, a = fastrail.load_vehicle("vt642"), done["vt642"]
-    j = fastrail.optimise(veh, trk, allocation="optimal", total_time_s=a.total_time_s)
+    j = fastrail.optimise(veh, trk, allocation="optimal", total_time_s=a.total_time_s, method="paper")
     assert j.settings["allocation"] == "optimal"
     assert j.fuel_l == pytest.approx(a.optimal.fuel_l, rel=1e-9)
 
 
 def test_windows_are_met(graded_line):
     veh = fastrail.load_vehicle("vt642")
-    free = allocate_time(veh, graded_line, n_jobs=1)
+    free = allocate_time(veh, graded_line, n_jobs=1, method="paper")
     arrive_1 = free.optimal.sections[0].time_s
     # ask for the first arrival 5 s earlier than the free optimum puts it
     latest = arrive_1 - 5.0
-    a = allocate_time(veh, graded_line, n_jobs=1, windows=[(0, None, latest)])
+    a = allocate_time(veh, graded_line, n_jobs=1, windows=[(0, None, latest)], method="paper")
     assert a.optimal.sections[0].time_s <= latest + 0.01
     assert a.optimal.running_time_s == pytest.approx(free.optimal.running_time_s, abs=0.01)
     # a binding constraint can only cost fuel (the models are the same)
@@ -134,16 +134,16 @@ def test_windows_are_met(graded_line):
     # an arrival window later in the journey: cumulative time with the dwell at the stops
     dwell = graded_line.sections[0].dwell_after_s + graded_line.sections[1].dwell_after_s
     t3 = sum(s.time_s for s in free.optimal.sections[:3]) + dwell
-    a = allocate_time(veh, graded_line, n_jobs=1, windows=[(2, t3 + 10.0, None)])
+    a = allocate_time(veh, graded_line, n_jobs=1, windows=[(2, t3 + 10.0, None)], method="paper")
     arrival = sum(s.time_s for s in a.optimal.sections[:3]) + dwell
     assert arrival >= t3 + 10.0 - 0.01
 
 
 def test_uniform_with_a_total_time_scales_every_reserve(graded_line):
     veh = fastrail.load_vehicle("vt642")
-    fastest = fastrail.time_optimal(veh, graded_line)
+    fastest = fastrail.time_optimal(veh, graded_line, method="paper")
     total = 1.2 * fastest.running_time_s
-    j = fastrail.optimise(veh, graded_line, total_time_s=total, n_jobs=1)
+    j = fastrail.optimise(veh, graded_line, total_time_s=total, n_jobs=1, method="paper")
     ratios = [s.time_s / f.time_s for s, f in zip(j.sections, fastest.sections)]
     assert ratios == pytest.approx([1.2] * len(ratios), abs=1e-5)
 
@@ -171,7 +171,7 @@ def test_fit_is_exact_on_a_hyperbola_and_refuses_non_convex_samples():
 ])
 def test_bad_allocation_input(graded_line, kwargs, match):
     with pytest.raises(fastrail.FastrailError, match=match):
-        fastrail.optimise("vt642", graded_line, n_jobs=1, **kwargs)
+        fastrail.optimise("vt642", graded_line, n_jobs=1, method="paper", **kwargs)
 
 
 def test_ecms_with_allocation_stays_balanced_in_every_subsection():
@@ -179,7 +179,7 @@ def test_ecms_with_allocation_stays_balanced_in_every_subsection():
     balance once closed its bracket on the jump and reported success 0.005 off. It must now refuse
     such a p_va (SEARCH_SOC_JUMP) and the optimum land on a balanced run."""
     veh = fastrail.load_vehicle("vt642-hybrid").replace(strategy="ecms")
-    a = allocate_time(veh, fastrail.load_track("maintalbahn"), n_jobs=2)
+    a = allocate_time(veh, fastrail.load_track("maintalbahn"), n_jobs=2, method="paper")
     tol = fastrail.SearchSettings().soc_tol
     for s in a.optimal.sections + a.uniform.sections:
         assert abs(s.soc_end - s.soc_start) <= tol * (1 + 1e-9), s.index

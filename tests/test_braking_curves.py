@@ -32,7 +32,7 @@ from electric_cases import electric_vehicle
 from test_feasible_timetables import electric as probe_electric
 
 G_N = GRAVITY_M_S2  # the model's gravity (fastrail.vehicles.components)
-SETTINGS = fastrail.SearchSettings()
+SETTINGS = fastrail.SearchSettings(method="paper")
 # a lossless simple vehicle: without resistance the constant-cap law is the paper's b exactly
 FRICTIONLESS = simple_vehicle(davis_a_n=0.0, davis_b_n_s_m=0.0, davis_c_n_s2_m2=0.0)
 # the intercity EMU of issue 14: all braking electric, 165 kN and 2.68 MW at the wheel -- 0.52 m/s^2
@@ -71,12 +71,12 @@ def test_constant_cap_on_level_track_is_the_paper_parabola():
         exact = sec.target_v_m_s[j] ** 2 + 2.0 * b * (sec.target_x_m[j] - x)
         assert np.allclose(w, exact, rtol=1e-12, atol=1e-9)
         assert x.size > 100  # the curve reaches up to the line's top speed
-    paper = fastrail.time_optimal(FRICTIONLESS, track)
-    curve = fastrail.time_optimal(FRICTIONLESS, track, braking="curve")
+    paper = fastrail.time_optimal(FRICTIONLESS, track, method="paper")
+    curve = fastrail.time_optimal(FRICTIONLESS, track, braking="curve", method="paper")
     assert curve.running_time_s == pytest.approx(paper.running_time_s, rel=1e-9)
     assert curve.energy_kwh == pytest.approx(paper.energy_kwh, rel=1e-9)
-    opt_p = fastrail.optimise(FRICTIONLESS, track, reserve=0.1, n_jobs=1)
-    opt_c = fastrail.optimise(FRICTIONLESS, track, reserve=0.1, n_jobs=1, braking="curve")
+    opt_p = fastrail.optimise(FRICTIONLESS, track, reserve=0.1, n_jobs=1, method="paper")
+    opt_c = fastrail.optimise(FRICTIONLESS, track, reserve=0.1, n_jobs=1, braking="curve", method="paper")
     assert opt_c.sections[0].time_s == pytest.approx(opt_p.sections[0].time_s, rel=1e-9)
     assert opt_c.energy_kwh == pytest.approx(opt_p.energy_kwh, rel=1e-9)
 
@@ -126,8 +126,8 @@ def limit_at(sec, s):
 
 @pytest.mark.parametrize("vehicle", [simple_vehicle(), INTERCITY], ids=["simple", "intercity"])
 def test_limits_hold_and_the_train_stops_on_the_station(vehicle):
-    for journey in (fastrail.time_optimal(vehicle, GRADED, braking="curve"),
-                    fastrail.optimise(vehicle, GRADED, reserve=0.1, n_jobs=1, braking="curve")):
+    for journey in (fastrail.time_optimal(vehicle, GRADED, braking="curve", method="paper"),
+                    fastrail.optimise(vehicle, GRADED, reserve=0.1, n_jobs=1, braking="curve", method="paper")):
         sec, res = GRADED.sections[0], journey.sections[0]
         tr = res.trajectory
         assert np.all(tr.v_m_s <= limit_at(sec, tr.s_m) + 1e-6)
@@ -144,9 +144,9 @@ def test_the_weak_brake_on_a_climb_now_meets_its_timetable():
     track = fastrail.Track(stations_m=[0, 400], speed_limits=[(0, 400, 110 * KMH)], gradients=[(0, 348, 0.0153)],
                            dwell_s=10.0, return_journey=False)
     with pytest.raises(InfeasibleError, match="jumps"):
-        fastrail.optimise(vehicle, track, running_times_s=[103.42], n_jobs=1)
+        fastrail.optimise(vehicle, track, running_times_s=[103.42], n_jobs=1, method="paper")
     for kw in (dict(running_times_s=[103.42]), dict(reserve=0.196)):
-        opt = fastrail.optimise(vehicle, track, n_jobs=1, braking="curve", **kw)
+        opt = fastrail.optimise(vehicle, track, n_jobs=1, braking="curve", method="paper", **kw)
         s = opt.sections[0]
         assert abs(s.time_s - s.target_time_s) <= SETTINGS.time_tol_s
 
@@ -156,12 +156,12 @@ def test_a_line_ending_in_a_4_percent_climb_meets_its_target(reserve):
     track = fastrail.Track(stations_m=[0.0, 3000.0], speed_limits=[(0, 3000, 100 * KMH)],
                            gradients=[(2600, 3000, 0.04)], return_journey=False)
     vehicle = simple_vehicle(brake_decel_m_s2=0.35)
-    opt = fastrail.optimise(vehicle, track, reserve=reserve, n_jobs=1, braking="curve")
+    opt = fastrail.optimise(vehicle, track, reserve=reserve, n_jobs=1, braking="curve", method="paper")
     s = opt.sections[0]
     assert abs(s.time_s - s.target_time_s) <= SETTINGS.time_tol_s
     # the curve brakes later on the climb (gravity helps): faster than the paper's minimum
-    assert fastrail.time_optimal(vehicle, track, braking="curve").running_time_s < \
-        fastrail.time_optimal(vehicle, track).running_time_s
+    assert fastrail.time_optimal(vehicle, track, braking="curve", method="paper").running_time_s < \
+        fastrail.time_optimal(vehicle, track, method="paper").running_time_s
 
 
 def random_line(rng):
@@ -306,8 +306,8 @@ def test_regen_only_intercity_minimum_time_matches_the_ode():
     step); the paper's constant deceleration (0.19 m/s^2, the power cap at the top speed) is far above."""
     vehicle = INTERCITY.on_line(160 * KMH)
     oracle = sum(ode_minimum_time_s(vehicle, sec) for sec in INTERCITY_LINE.sections)
-    curve = fastrail.time_optimal(INTERCITY, INTERCITY_LINE, braking="curve").running_time_s
-    paper = fastrail.time_optimal(INTERCITY, INTERCITY_LINE).running_time_s
+    curve = fastrail.time_optimal(INTERCITY, INTERCITY_LINE, braking="curve", method="paper").running_time_s
+    paper = fastrail.time_optimal(INTERCITY, INTERCITY_LINE, method="paper").running_time_s
     assert abs(curve / oracle - 1.0) < 0.005, (curve, oracle)
     assert paper / oracle - 1.0 > 0.05, (paper, oracle)
 
@@ -316,11 +316,11 @@ def test_regen_only_intercity_minimum_time_matches_the_ode():
 
 
 def test_a_target_below_the_curve_minimum_names_the_subsection_and_the_minimum():
-    t_min = fastrail.time_optimal(INTERCITY, INTERCITY_LINE, braking="curve").sections[1].time_s
+    t_min = fastrail.time_optimal(INTERCITY, INTERCITY_LINE, braking="curve", method="paper").sections[1].time_s
     times = [1e4, t_min - 5.0, 1e4]
     with pytest.raises(InfeasibleError, match=r"subsection 1 .*below the minimum.*feasible range \[" +
                        f"{t_min:.2f}".replace(".", r"\.")):
-        fastrail.optimise(INTERCITY, INTERCITY_LINE, running_times_s=times, n_jobs=1, braking="curve")
+        fastrail.optimise(INTERCITY, INTERCITY_LINE, running_times_s=times, n_jobs=1, braking="curve", method="paper")
 
 
 def test_a_brake_that_cannot_hold_a_descent_is_an_error_naming_the_place():
@@ -328,9 +328,9 @@ def test_a_brake_that_cannot_hold_a_descent_is_an_error_naming_the_place():
     track = fastrail.Track(stations_m=[0.0, 8000.0], speed_limits=[(0, 8000, 100 * KMH)],
                            gradients=[(2000, 7000, -0.04)], return_journey=False)
     with pytest.raises(FastrailError, match=r"cannot hold the train at .* -4\.00 % gradient at \d+ m from station 0"):
-        fastrail.time_optimal(weak, track, braking="curve")
+        fastrail.time_optimal(weak, track, braking="curve", method="paper")
     with pytest.raises(FastrailError, match="braking must be one of 'paper', 'curve'"):
-        fastrail.time_optimal(weak, track, braking="parabola")
+        fastrail.time_optimal(weak, track, braking="parabola", method="paper")
 
 
 def test_the_curves_follow_q_and_the_vehicle():

@@ -71,7 +71,7 @@ def test_full_load_effort_is_the_kernel_traction_limit_in_a_full_load_run():
     veh = fastrail.load_vehicle("vt642").replace(accel_max_m_s2=5.0)
     track = fastrail.Track(stations_m=[0.0, 12000.0], speed_limits=[(0.0, 12000.0, 120 * KMH)],
                            return_journey=False)
-    rec = fastrail.time_optimal(veh, track).sections[0].trajectory
+    rec = fastrail.time_optimal(veh, track, method="paper").sections[0].trajectory
     # a row's speed is its step's start speed; the last steps before 120 km/h meet the limit with
     # less than full force (and no event cuts a step on this line: one phase per step)
     accel = (rec.regime == ACCEL) & (rec.v_m_s > 1.0) & (rec.v_m_s < 115 * KMH) & (rec.dt_s == 1.0)

@@ -128,8 +128,8 @@ def test_repeated_library_calls_return_the_same(name):
     directly into a buffer left as the previous run wrote it: every result the same, field by field."""
     vehicle, track = fastrail.load_vehicle(name), fastrail.load_track("maintalbahn")
     x = 0.1 if vehicle.hybrid_active else 0.0
-    longer = fastrail.evaluate_section(vehicle, track, 12, 0.9, x=x)  # leaves more columns in the buffer
-    results = [fastrail.evaluate_section(vehicle, track, 3, 0.7, x=x) for _ in range(4)]
+    longer = fastrail.evaluate_section(vehicle, track, 12, 0.9, x=x, method="paper")  # leaves more columns in the buffer
+    results = [fastrail.evaluate_section(vehicle, track, 3, 0.7, x=x, method="paper") for _ in range(4)]
     for r in results[1:]:
         for f in dataclasses.fields(r):
             a, b = getattr(results[0], f.name), getattr(r, f.name)

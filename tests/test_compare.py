@@ -27,7 +27,7 @@ def short_line(tmp_path_factory):
 
 def test_compare_same_running_times_and_co2(short_line):
     cmp = fastrail.compare(short_line, ["vt642", "mireo-2", "mireo-plus-b"], reserve=0.10, n_jobs=1,
-                           co2_diesel_kg_l=3.0, co2_grid_kg_kwh=0.5)
+                           co2_diesel_kg_l=3.0, co2_grid_kg_kwh=0.5, method="paper")
     diesel, emu, bemu = cmp.rows
     # one timetable: the diesel's time-optimal + 10 %, for all (dwell 20 s at the middle station)
     assert emu.time_s == pytest.approx(diesel.time_s, abs=0.01)
@@ -37,27 +37,27 @@ def test_compare_same_running_times_and_co2(short_line):
     bev = fastrail.load_vehicle("mireo-plus-b")
     assert bemu.grid_kwh == pytest.approx(bemu.energy_kwh / bev.charging_efficiency, rel=1e-12)
     assert emu.fuel_l == 0.0 and diesel.grid_kwh == 0.0
-    own = fastrail.compare(short_line, ["vt642", "mireo-2"], timing="own", n_jobs=1)
+    own = fastrail.compare(short_line, ["vt642", "mireo-2"], timing="own", n_jobs=1, method="paper")
     assert own.rows[1].time_s < diesel.time_s  # the EMU's own timetable is faster
     with pytest.raises(fastrail.FastrailError, match="timing"):
-        fastrail.compare(short_line, ["vt642"], timing="mine")
+        fastrail.compare(short_line, ["vt642"], timing="mine", method="paper")
 
 
 def test_compare_on_a_first_run_runs_the_vehicles_in_two_processes_with_the_same_rows(short_line, monkeypatch):
     import fastrail.kernels
 
     names = ["vt642", "vt642-hybrid", "mireo-2"]
-    here = fastrail.compare(short_line, names, n_jobs=2)
+    here = fastrail.compare(short_line, names, n_jobs=2, method="paper")
     # a cold cache as the decision sees it: the vehicles go to two loky workers (studies.first_run)
     monkeypatch.setattr(fastrail.kernels, "cache_is_cold", lambda: True)
-    split = fastrail.compare(short_line, names, n_jobs=2)
+    split = fastrail.compare(short_line, names, n_jobs=2, method="paper")
     assert repr(split.as_dicts()) == repr(here.as_dicts())  # bit for bit
 
 
 def test_cli_compare_prints_every_vehicle(short_line, tmp_path, capsys):
     out_json = tmp_path / "cmp.json"
     rc = main(["compare", "--track", str(short_line), "--vehicles", "vt642,vt642-hybrid,mireo-2,mireo-plus-b",
-               "--jobs", "1", "--co2-grid-kg-kwh", "0.4", "--json", str(out_json)])
+               "--jobs", "1", "--co2-grid-kg-kwh", "0.4", "--json", str(out_json), "--method", "paper"])
     assert rc == 0
     out = capsys.readouterr().out
     for name in ("vt642 ", "vt642-hybrid", "mireo-2", "mireo-plus-b"):

@@ -49,7 +49,7 @@ def test_kernel_equals_twin(kind, vt642):
 def _level_case():
     veh = simple_vehicle(regen_fraction=0.0, power_max_w=2e6, speed_max_m_s=60.0)
     trk = line(12000.0, 250.0)
-    t_min = fastrail.time_optimal(veh, trk).sections[0].time_s
+    t_min = fastrail.time_optimal(veh, trk, method="paper").sections[0].time_s
     return veh, trk, 1.10 * t_min
 
 
@@ -89,7 +89,7 @@ def test_refinement_converges():
     """Changes shrink as ds and da halve (graded, speed-limited line, simple vehicle)."""
     veh = simple_vehicle()
     trk = twin_line()
-    target = 1.15 * fastrail.time_optimal(veh, trk).sections[0].time_s
+    target = 1.15 * fastrail.time_optimal(veh, trk, method="paper").sections[0].time_s
     costs = [fastrail.optimal_reference(veh, trk, 0, target, grid=DPGrid(40.0 / 2**n, 0.02 / 2**n),
                                         refine=False).energy_j for n in range(4)]
     changes = np.abs(np.diff(costs)) / costs[-1]
@@ -117,8 +117,8 @@ VISIBLE_GAP = ("limited", "descent", "hump")
 def test_heuristic_never_beats_reference(name):
     veh = simple_vehicle()
     trk = LINES[name]
-    target = 1.10 * fastrail.time_optimal(veh, trk).sections[0].time_s
-    heur = fastrail.optimise(veh, trk, n_jobs=1, running_times_s=[target]).sections[0]
+    target = 1.10 * fastrail.time_optimal(veh, trk, method="paper").sections[0].time_s
+    heur = fastrail.optimise(veh, trk, n_jobs=1, running_times_s=[target], method="paper").sections[0]
     ref = fastrail.optimal_reference(veh, trk, 0, target, grid=DPGrid(40.0, 0.01))
     assert ref.time_s <= target + 1e-9  # the profile meets the time
     assert math.isfinite(ref.refinement_change)
@@ -154,7 +154,7 @@ DE_LINE = fastrail.Track(stations_m=[0.0, 3000.0], speed_limits=[(0.0, 3000.0, 8
 
 @pytest.fixture(scope="module")
 def de_journey():
-    return fastrail.optimise(DE, DE_LINE, n_jobs=1)
+    return fastrail.optimise(DE, DE_LINE, n_jobs=1, method="paper")
 
 
 def test_diesel_electric_reference_is_fuel_below_heuristic(de_journey):
@@ -189,7 +189,7 @@ def test_electric_reference_is_energy_below_heuristic(make):
     power (it once fell through to the diesel's fuel price, 0 for them, and the reference refused a
     feasible time: "its fastest takes 13416 s")."""
     vehicle = make()
-    heur = fastrail.optimise(vehicle, DE_LINE, n_jobs=1).sections[0]
+    heur = fastrail.optimise(vehicle, DE_LINE, n_jobs=1, method="paper").sections[0]
     ref = fastrail.optimal_reference(vehicle, DE_LINE, 0, heur.time_s)
     assert ref.time_s <= heur.time_s + 1e-9
     assert ref.energy_j > 0.0

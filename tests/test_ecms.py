@@ -127,7 +127,7 @@ def check_electric_balance(vehicle, res):
 
 @pytest.fixture(scope="module")
 def compared():
-    return compare_strategies(HYBRID, MAINTALBAHN, n_jobs=2)
+    return compare_strategies(HYBRID, MAINTALBAHN, n_jobs=2, method="paper")
 
 
 def test_every_combination_is_physical_and_balanced(compared):
@@ -166,12 +166,12 @@ def test_fuel_order_on_the_builtin_line(compared):
 
 def test_bad_input(vt642):
     with pytest.raises(FastrailError, match=r"strategy = 'greedy' is unknown; allowed: 'constant', 'ecms'"):
-        fastrail.optimise(HYBRID, MAINTALBAHN, strategy="greedy")
+        fastrail.optimise(HYBRID, MAINTALBAHN, strategy="greedy", method="paper")
     with pytest.raises(FastrailError, match=r"soc_balance = 'day' is unknown; allowed: 'subsection', 'journey'"):
-        fastrail.optimise(HYBRID, MAINTALBAHN, soc_balance="day")
+        fastrail.optimise(HYBRID, MAINTALBAHN, soc_balance="day", method="paper")
     with pytest.raises(FastrailError, match=r"energy management needs a hybrid vehicle"):
-        fastrail.optimise(vt642, MAINTALBAHN, strategy="ecms")
+        fastrail.optimise(vt642, MAINTALBAHN, strategy="ecms", method="paper")
     with pytest.raises(FastrailError, match=r"energy management needs a hybrid vehicle"):
-        fastrail.optimise(HYBRID.replace(mg_enabled=False), MAINTALBAHN, soc_balance="journey")
+        fastrail.optimise(HYBRID.replace(mg_enabled=False), MAINTALBAHN, soc_balance="journey", method="paper")
     with pytest.raises(FastrailError, match=r"strategy = 'x' is unknown"):
         HYBRID.replace(strategy="x")

@@ -106,17 +106,17 @@ def test_twin_cases_exercise_the_limits():
 
 @pytest.mark.parametrize("vehicle", ALL, ids=IDS)
 def test_invariants_of_optimised_journeys(vehicle):
-    res = fastrail.optimise(vehicle, GRADED, reserve=0.1, n_jobs=1)
+    res = fastrail.optimise(vehicle, GRADED, reserve=0.1, n_jobs=1, method="paper")
     for sec, s in zip(GRADED.sections, res.sections):
         check_section(vehicle, sec, s, target=s.target_time_s)
-    fast = fastrail.time_optimal(vehicle, GRADED)
+    fast = fastrail.time_optimal(vehicle, GRADED, method="paper")
     for sec, s in zip(GRADED.sections, fast.sections):
         check_section(vehicle, sec, s)
     assert res.time_s > fast.time_s
 
 
 def test_results_split_energy_into_traction_regen_and_aux():
-    res = fastrail.optimise(EV, MAINTALBAHN, reserve=0.1, n_jobs=2)
+    res = fastrail.optimise(EV, MAINTALBAHN, reserve=0.1, n_jobs=2, method="paper")
     # energy at the pantograph = traction / efficiency + auxiliaries - regeneration (running and standing)
     assert res.energy_kwh == pytest.approx(res.traction_kwh + res.aux_kwh - res.regen_kwh, rel=1e-9)
     assert 0.0 < res.regen_kwh < res.traction_kwh
@@ -128,7 +128,7 @@ def test_results_split_energy_into_traction_regen_and_aux():
 def test_electric_brake_never_above_its_caps_per_step():
     sec = MAINTALBAHN.sections[2]
     for veh in (EV, EV_WEAK_BRAKE):
-        res = fastrail.evaluate_section(veh, MAINTALBAHN, 2, 1.0)
+        res = fastrail.evaluate_section(veh, MAINTALBAHN, 2, 1.0, method="paper")
         tr = res.trajectory
         check_section(veh, sec, res)
         moving = tr.dt_s > 0
@@ -154,7 +154,7 @@ def test_braking_power_cap_without_friction_brake():
     assert b == pytest.approx(min(veh.brake_decel_m_s2, min(veh.regen_force_max_n, veh.regen_power_max_w
                                                                 / v_top) / (veh.rot_factor * veh.mass_kg)))
     assert b < veh.brake_decel_m_s2
-    res = fastrail.optimise(veh, BENCH, reserve=0.1, n_jobs=1)
+    res = fastrail.optimise(veh, BENCH, reserve=0.1, n_jobs=1, method="paper")
     s = res.sections[0]
     check_section(veh, BENCH.sections[0], s, target=s.target_time_s)
     # resistance helps braking, so the electric brake takes all of it (to rounding)
@@ -166,7 +166,7 @@ def test_braking_power_cap_without_friction_brake():
 def test_nonzero_start_and_end_speeds(vehicle):
     """Benchmark lines: depart at 1 m/s, arrive at the station at 1 m/s; time- and fuel-optimal."""
     sec = BENCH.sections[0]
-    for res in (fastrail.time_optimal(vehicle, BENCH), fastrail.optimise(vehicle, BENCH, reserve=0.15, n_jobs=1)):
+    for res in (fastrail.time_optimal(vehicle, BENCH, method="paper"), fastrail.optimise(vehicle, BENCH, reserve=0.15, n_jobs=1, method="paper")):
         s = res.sections[0]
         tr = s.trajectory
         assert tr.v_m_s[0] == 1.0
@@ -186,7 +186,7 @@ def test_arrival_speed_reached_without_braking():
 
 
 def test_battery_electric_soc_carried_and_reset_at_the_termini():
-    res = fastrail.optimise(BEV, GRADED, reserve=0.1, n_jobs=1)
+    res = fastrail.optimise(BEV, GRADED, reserve=0.1, n_jobs=1, method="paper")
     secs = res.sections
     assert secs[0].soc_start == BEV.battery.soc_start
     assert secs[2].soc_start == BEV.battery.soc_start  # charged at the terminus before the way back
@@ -212,7 +212,7 @@ def test_battery_trajectory_does_not_depend_on_soc():
 def test_battery_electric_infeasible_names_where_the_soc_hits_the_floor():
     small = battery_electric(capacity_wh=20e3)
     with pytest.raises(InfeasibleError, match=r"subsection \d+ .*SOC floor 0.1 at \d+ m from"):
-        fastrail.optimise(small, MAINTALBAHN, reserve=0.1, n_jobs=2)
+        fastrail.optimise(small, MAINTALBAHN, reserve=0.1, n_jobs=2, method="paper")
 
 
 def test_diesel_electric_fuel_table_is_the_least_fuel_engine_speed():
@@ -237,7 +237,7 @@ def test_diesel_electric_fuel_table_is_the_least_fuel_engine_speed():
 
 
 def test_diesel_electric_standing_burns_the_auxiliaries_fuel():
-    res = fastrail.optimise(DE, GRADED, reserve=0.1, n_jobs=1)
+    res = fastrail.optimise(DE, GRADED, reserve=0.1, n_jobs=1, method="paper")
     fuel, _, inv_dx = genset_tables(DE.engine, DE.n_engines, DE.generator_efficiency)
     rate = np.interp(DE.aux_power_w, np.arange(fuel.size) / inv_dx, fuel)
     assert res.dwell_fuel_kg == pytest.approx(rate * GRADED.dwell_total_s(), rel=1e-12)
@@ -247,19 +247,19 @@ def test_diesel_electric_standing_burns_the_auxiliaries_fuel():
 
 def test_optimise_braking_for_electric_vehicles():
     """Gentler braking lets the capped electric brake take more: never worse than q = 1."""
-    q1 = fastrail.optimise(EV, GRADED, reserve=0.15, n_jobs=1)
-    qb = fastrail.optimise(EV, GRADED, reserve=0.15, n_jobs=1, optimise_braking=True)
+    q1 = fastrail.optimise(EV, GRADED, reserve=0.15, n_jobs=1, method="paper")
+    qb = fastrail.optimise(EV, GRADED, reserve=0.15, n_jobs=1, optimise_braking=True, method="paper")
     assert qb.energy_kwh <= q1.energy_kwh * (1 + 1e-9)
     assert any(s.q < 1.0 for s in qb.sections)
     assert all(s.x == 0.0 for s in qb.sections)
     for sec, s in zip(GRADED.sections, qb.sections):
         check_section(EV, sec, s, target=s.target_time_s)
     with pytest.raises(FastrailError, match="optimise_braking"):
-        fastrail.optimise(DE, GRADED, optimise_braking=True)
+        fastrail.optimise(DE, GRADED, optimise_braking=True, method="paper")
 
 
 def test_hdf5_round_trip_keeps_the_electric_fields(tmp_path):
-    res = fastrail.optimise(BEV, GRADED, reserve=0.1, n_jobs=1)
+    res = fastrail.optimise(BEV, GRADED, reserve=0.1, n_jobs=1, method="paper")
     path = tmp_path / "bev.h5"
     res.to_hdf5(path)
     back = fastrail.read_hdf5(path)
@@ -321,7 +321,7 @@ def test_friction_free_braking_needs_a_usable_electric_brake():
     # the power cap is judged at the speeds the vehicle runs: the line's highest limit (issue 18)
     weak = electric_vehicle(friction_brake=False, regen_power_max_w=1e3)
     with pytest.raises(FastrailError, match=r"friction_brake = false: the electric brake gives only .* m/s \("):
-        fastrail.optimise(weak, BENCH, n_jobs=1)
+        fastrail.optimise(weak, BENCH, n_jobs=1, method="paper")
 
 
 def test_builtin_electric_vehicles_load():
@@ -370,7 +370,7 @@ def test_optimal_coast_to_brake_speed_with_regeneration(rho):
                            force_max_n=90000.0, brake_decel_m_s2=0.8)
     length = 12000.0
     res = fastrail.optimise(veh, line(length, 250.0), reserve=0.10, n_jobs=1,
-                            settings=fastrail.SearchSettings(p_tol=1e-6)).sections[0]
+                            settings=fastrail.SearchSettings(p_tol=1e-6, method="paper")).sections[0]
     v_hold = res.p_va * veh.speed_max_m_s
     assert v_hold < 0.999 * veh.speed_max_m_s  # interior optimum
     assert np.sum(res.trajectory.regime == fastrail.kernels.codes.CRUISE) >= 20  # a real hold phase
@@ -395,7 +395,7 @@ def test_energy_falls_and_is_convex_in_the_reserve_with_regeneration():
     veh = electric_vehicle(regen_force_max_n=None, regen_power_max_w=None, aux_power_w=0.0)
     trk = fastrail.Track(stations_m=[0.0, 2500.0, 6000.0], speed_limits=[(0.0, 6000.0, 33.0)], return_journey=False)
     reserves = np.array([0.02, 0.05, 0.10, 0.15, 0.20, 0.30, 0.40])
-    energy = np.array([fastrail.optimise(veh, trk, reserve=r, n_jobs=1).energy_kwh for r in reserves])
+    energy = np.array([fastrail.optimise(veh, trk, reserve=r, n_jobs=1, method="paper").energy_kwh for r in reserves])
     slopes = np.diff(energy) / np.diff(reserves)
     assert np.all(slopes < 0.0), energy
     assert np.all(np.diff(slopes) > 0.0), slopes

@@ -36,7 +36,7 @@ def runs():
     out = {}
     for kind, make in KINDS.items():
         vehicle = make()
-        out[kind] = (vehicle, fastrail.optimise(vehicle, LINE, n_jobs=1))
+        out[kind] = (vehicle, fastrail.optimise(vehicle, LINE, n_jobs=1, method="paper"))
     return out
 
 
@@ -139,16 +139,16 @@ def test_the_other_runs_balance_within_a_tenth_of_a_percent(case):
     force optimised (Hybrid 2) and the tractive-effort vehicle."""
     if case == "diesel time-optimal":
         vehicle = fastrail.load_vehicle("vt642")
-        journey = fastrail.time_optimal(vehicle, LINE)
+        journey = fastrail.time_optimal(vehicle, LINE, method="paper")
     elif case == "hybrid-2 (braking optimised)":
         vehicle = fastrail.load_vehicle("vt642-hybrid")
-        journey = fastrail.optimise(vehicle, LINE, n_jobs=1, optimise_braking=True)
+        journey = fastrail.optimise(vehicle, LINE, n_jobs=1, optimise_braking=True, method="paper")
     elif case == "tractive-effort":
         vehicle = _te_vehicle()
-        journey = fastrail.optimise(vehicle, LINE, n_jobs=1)
+        journey = fastrail.optimise(vehicle, LINE, n_jobs=1, method="paper")
     else:
         vehicle = fastrail.load_vehicle("mireo-2")
-        journey = fastrail.time_optimal(vehicle, LINE)
+        journey = fastrail.time_optimal(vehicle, LINE, method="paper")
     flow = journey.energy_flow()
     for name, (resid, _) in flow.residuals().items():
         (inputs,) = [total for n, total, _ in flow.blocks() if n == name]
@@ -162,8 +162,8 @@ def test_a_hybrid_step_with_traction_and_recuperation_balances(x):
     wheels' braking work. The account books it so (the drive shaft was left -1.4 % short before): exact
     at x = 0, and with the traction phase's share of the net flow in the residual otherwise."""
     vehicle = fastrail.load_vehicle("vt642-hybrid")
-    target = 1.1 * fastrail.time_optimal(vehicle, LINE).sections[0].time_s
-    sec = fastrail.evaluate_section(vehicle, LINE, 0, 0.55, target_time_s=target, x=x, q=0.5542)
+    target = 1.1 * fastrail.time_optimal(vehicle, LINE, method="paper").sections[0].time_s
+    sec = fastrail.evaluate_section(vehicle, LINE, 0, 0.55, target_time_s=target, x=x, q=0.5542, method="paper")
     tr = sec.trajectory
     both = (tr.traction_force_n > 0.0) & (tr.braking_force_n > 0.0) & (tr.mg_power_w < 0.0)
     assert both.any()  # the case is there

@@ -27,7 +27,7 @@ from conftest import simple_vehicle
 from electric_cases import diesel_electric
 
 LONG = os.environ.get("FASTRAIL_FUZZ") == "long"
-S = fastrail.SearchSettings()
+S = fastrail.SearchSettings(method="paper")
 TOL = S.time_tol_s * (1 + 1e-9)
 
 VT642 = fastrail.load_vehicle("vt642")
@@ -96,15 +96,15 @@ def legitimate_refusal(err, vehicle, track, reserve):
     if "cannot be met: it is below the minimum (time-optimal) running time" in msg:
         # a hybrid runs its diesel's running times: its own minimum may be above them
         i = int(msg.split("subsection ")[1].split(" ")[0])
-        own = fastrail.time_optimal(vehicle, track).sections[i].time_s
-        diesel = fastrail.time_optimal(vehicle.timing_vehicle(), track).sections[i].time_s
+        own = fastrail.time_optimal(vehicle, track, method="paper").sections[i].time_s
+        diesel = fastrail.time_optimal(vehicle.timing_vehicle(), track, method="paper").sections[i].time_s
         return diesel * (1.0 + reserve) < own and "feasible range [" in msg
     return False
 
 
 def check_journey(vehicle, track, reserve):
     try:
-        opt = fastrail.optimise(vehicle, track, reserve=reserve, n_jobs=1)
+        opt = fastrail.optimise(vehicle, track, reserve=reserve, n_jobs=1, method="paper")
     except InfeasibleError as err:
         assert legitimate_refusal(err, vehicle, track, reserve), str(err)
         return
@@ -148,7 +148,7 @@ def test_every_running_time_between_the_minimum_and_the_stated_maximum_is_met(jo
     vehicle = {"vt642": VT642, "simple": simple_vehicle(), "electric-friction": electric(True, 85_000, 80_000, 8e5),
                "diesel-electric": diesel_electric()}[kind]
     try:
-        fastest = fastrail.time_optimal(vehicle, track)
+        fastest = fastrail.time_optimal(vehicle, track, method="paper")
     except InfeasibleError as err:
         assert "too steep for the vehicle to start on" in str(err)
         return
@@ -156,7 +156,7 @@ def test_every_running_time_between_the_minimum_and_the_stated_maximum_is_met(jo
     for sec, f in zip(track.sections, fastest.sections):
         slow = slowest_time(vehicle, sec)
         times.append(f.time_s + share * (slow - f.time_s))
-    opt = fastrail.optimise(vehicle, track, running_times_s=times, n_jobs=1)
+    opt = fastrail.optimise(vehicle, track, running_times_s=times, n_jobs=1, method="paper")
     for s, t in zip(opt.sections, times):
         assert abs(s.time_s - t) <= TOL, (s.index, s.time_s, t)
 
@@ -171,8 +171,8 @@ def test_the_issue_case_is_optimised():
         gradients=[(a, b, g / 1000.0) for a, b, g in [(3805, 17569, 11.7), (17569, 18615, -3.7),
                                                       (18615, 22998, -14.9)]],
         dwell_s=16.5, return_journey=True)
-    opt = fastrail.optimise(vehicle, track, reserve=0.18, n_jobs=1)
-    fastest = fastrail.time_optimal(vehicle, track)
+    opt = fastrail.optimise(vehicle, track, reserve=0.18, n_jobs=1, method="paper")
+    fastest = fastrail.time_optimal(vehicle, track, method="paper")
     assert len(opt.sections) == 10
     for s, f in zip(opt.sections, fastest.sections):
         assert abs(s.time_s - 1.18 * f.time_s) <= TOL
@@ -187,7 +187,7 @@ def test_a_descent_where_the_cruise_end_has_no_authority():
     sec = track.sections[0]
     veh, ps, ms = pack_vehicle(VT642), pack_section(sec), max_steps_for(sec)
     lim = pack_limits(S, ms)
-    target = 1.2 * fastrail.time_optimal(VT642, track).sections[0].time_s
+    target = 1.2 * fastrail.time_optimal(VT642, track, method="paper").sections[0].time_s
     pr = feasible_p_range(veh, ps, sec.length_m, 1.0, target, lim)
     assert pr.p_max - pr.p_min < S.p_tol  # the paper's search has nothing to search
     r = optimise_section(veh, ps, sec.length_m, 1.0, target, 0.5, False, lim)
@@ -197,13 +197,13 @@ def test_a_descent_where_the_cruise_end_has_no_authority():
 def test_infeasible_running_times_name_the_range_and_why():
     track = fastrail.Track(stations_m=[0, 3000], speed_limits=[(0, 3000, 100 * KMH)], return_journey=False)
     sec = track.sections[0]
-    t_min = fastrail.time_optimal(VT642, track).sections[0].time_s
+    t_min = fastrail.time_optimal(VT642, track, method="paper").sections[0].time_s
     t_max = slowest_time(VT642, sec)
     with pytest.raises(InfeasibleError, match=r"subsection 0 .*below the minimum running time .*feasible range \["):
-        fastrail.optimise(VT642, track, running_times_s=[t_min - 1.0], n_jobs=1)
+        fastrail.optimise(VT642, track, running_times_s=[t_min - 1.0], n_jobs=1, method="paper")
     with pytest.raises(InfeasibleError, match=r"subsection 0 .*above the maximum running time .*feasible range \["):
-        fastrail.optimise(VT642, track, running_times_s=[t_max + 1.0], n_jobs=1)
-    opt = fastrail.optimise(VT642, track, running_times_s=[t_max - 0.01], n_jobs=1)
+        fastrail.optimise(VT642, track, running_times_s=[t_max + 1.0], n_jobs=1, method="paper")
+    opt = fastrail.optimise(VT642, track, running_times_s=[t_max - 0.01], n_jobs=1, method="paper")
     assert abs(opt.sections[0].time_s - (t_max - 0.01)) <= TOL
 
 
@@ -214,7 +214,7 @@ def test_an_all_electric_brake_is_judged_at_the_line_speed():
     assert weak.brake_speed_m_s == 100.0
     track = fastrail.Track(stations_m=[0, 2500, 6000], speed_limits=[(0, 6000, 120 * KMH)],
                            gradients=[(1000, 2000, 0.02)], return_journey=False)
-    opt = fastrail.optimise(weak, track, reserve=0.1, n_jobs=1)
+    opt = fastrail.optimise(weak, track, reserve=0.1, n_jobs=1, method="paper")
     on_line = weak.on_line(120 * KMH)
     assert on_line.planner_brake_decel_m_s2 > 2.5 * weak.planner_brake_decel_m_s2
     for s in opt.sections:
@@ -223,7 +223,7 @@ def test_an_all_electric_brake_is_judged_at_the_line_speed():
     too_weak = electric(False, 95_000, 60_000, 20_000)
     with pytest.raises(fastrail.FastrailError, match=r"electric brake gives only .* at 33.3333 m/s \(the line's "
                                                      r"highest limit"):
-        fastrail.optimise(too_weak, track, n_jobs=1)
+        fastrail.optimise(too_weak, track, n_jobs=1, method="paper")
 
 
 def test_a_hybrid_balances_on_a_long_descent_and_carries_a_climb():
@@ -233,7 +233,7 @@ def test_a_hybrid_balances_on_a_long_descent_and_carries_a_climb():
     spare power to balance 4.5 %; measured SOC 0.70 -> 0.61 up 5 %.)"""
     track = fastrail.Track(stations_m=[0, 8000], speed_limits=[(0, 8000, 100 * KMH)],
                            gradients=[(500, 7500, 0.05)], return_journey=True)
-    opt = fastrail.optimise(HYBRID, track, reserve=0.1, n_jobs=1)
+    opt = fastrail.optimise(HYBRID, track, reserve=0.1, n_jobs=1, method="paper")
     up, down = opt.sections
     assert opt.settings["soc_deficits"] and opt.settings["soc_deficits"][0][0] == 0
     assert up.soc_end < up.soc_start and up.x == -1.0
@@ -242,7 +242,7 @@ def test_a_hybrid_balances_on_a_long_descent_and_carries_a_climb():
         assert abs(s.time_s - s.target_time_s) <= TOL
     descent = fastrail.Track(stations_m=[0, 8000], speed_limits=[(0, 8000, 100 * KMH)],
                              gradients=[(500, 7500, -0.03)], return_journey=False)
-    (s,) = fastrail.optimise(HYBRID, descent, reserve=0.1, n_jobs=1).sections
+    (s,) = fastrail.optimise(HYBRID, descent, reserve=0.1, n_jobs=1, method="paper").sections
     assert s.x > 1.0 and abs(s.soc_end - s.soc_start) <= S.soc_tol
 
 

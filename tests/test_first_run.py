@@ -49,7 +49,7 @@ def test_the_two_process_split_gives_the_runs_of_one_process():
     one = pr.paper_runs(2, reference=False, split=False)
     two = pr.paper_runs(2, reference=False, split=True)
     assert repr(_figures(two)) == repr(_figures(one))  # bit for bit (repr: a diesel's SOC is nan)
-    assert two.gaps is None and len(two.beyond) == 6
+    assert two.gaps is None and len(two.beyond) == 7
 
 
 def test_the_split_is_for_a_cold_cache_with_two_workers(monkeypatch):

@@ -134,7 +134,7 @@ def test_resistance_law_validation():
 
 def test_tractive_effort_vehicle_runs():
     # the kernel runs it on the simple family (tests/test_tractive_effort.py holds kernel == twin)
-    assert fastrail.time_optimal(te_vehicle(), line(2000.0)).time_s > 0.0
+    assert fastrail.time_optimal(te_vehicle(), line(2000.0), method="paper").time_s > 0.0
 
 
 @pytest.mark.parametrize("law", [Davis(1.0, 2.0, 3.0), Strahl(1.5, 2.5), Sauthoff(1.0, 1.5, 2.0),
@@ -439,7 +439,7 @@ def time_journey():
     """A cheap journey: two subsections of a short line, dwell between them."""
     track = fastrail.Track(stations_m=[0.0, 1500.0, 3200.0], speed_limits=[(0.0, 3200.0, 25.0)],
                            gradients=[(500.0, 1200.0, 0.01)], dwell_s=[0.0, 30.0, 0.0], return_journey=False)
-    return fastrail.time_optimal(simple_vehicle(), track)
+    return fastrail.time_optimal(simple_vehicle(), track, method="paper")
 
 
 def test_raw_frame_is_the_trajectory(time_journey):

@@ -175,9 +175,9 @@ def test_pipeline_never_crashes(tmp_path_factory, line, vehicle, reserve, p_va):
             assert str(exc)  # a message, naming the field
             return
         try:
-            fast = fastrail.time_optimal(veh, trk)
-            opt = fastrail.optimise(veh, trk, reserve=reserve, n_jobs=1)
-            one = fastrail.evaluate_section(veh, trk, 0, p_va)
+            fast = fastrail.time_optimal(veh, trk, method="paper")
+            opt = fastrail.optimise(veh, trk, reserve=reserve, n_jobs=1, method="paper")
+            one = fastrail.evaluate_section(veh, trk, 0, p_va, method="paper")
         except FastrailError as exc:  # e.g. a gradient too steep for this vehicle
             assert str(exc)
             return

@@ -21,7 +21,7 @@ ROOT = Path(__file__).resolve().parents[1]
 _FINGERPRINT = """
 import fastrail
 v = fastrail.load_vehicle("vt642"); t = fastrail.load_track("maintalbahn")
-o = fastrail.optimise(v, t, n_jobs=1)
+o = fastrail.optimise(v, t, n_jobs=1, method="paper")
 print(" ".join(float(s.fuel_kg).hex() + ":" + float(s.time_s).hex() for s in o.sections))
 """
 
@@ -49,8 +49,8 @@ def test_limit_change_at_a_station_and_stop_on_a_gradient(vt642):
     trk = fastrail.Track(stations_m=[0.0, 3000.0, 6500.0],
                          speed_limits=[(0.0, 3000.0, 90 * KMH), (3000.0, 6500.0, 50 * KMH)],
                          gradients=[(2500.0, 3500.0, 0.02), (6000.0, 6500.0, -0.015)], return_journey=True)
-    fast = fastrail.time_optimal(vt642, trk)
-    opt = fastrail.optimise(vt642, trk, reserve=0.1, n_jobs=1)
+    fast = fastrail.time_optimal(vt642, trk, method="paper")
+    opt = fastrail.optimise(vt642, trk, reserve=0.1, n_jobs=1, method="paper")
     for sec, f, o in zip(trk.sections, fast.sections, opt.sections):
         check_section(vt642, sec, f)
         check_section(vt642, sec, o, target=1.1 * f.time_s)
@@ -59,7 +59,7 @@ def test_limit_change_at_a_station_and_stop_on_a_gradient(vt642):
 def test_gearbox_torque_limit_active_all_the_way(vt642):
     weak = vt642.replace(gearbox=dataclasses.replace(vt642.gearbox, input_torque_max_nm=500.0))
     trk = line(4000.0, 100.0)
-    res = fastrail.time_optimal(weak, trk).sections[0]
+    res = fastrail.time_optimal(weak, trk, method="paper").sections[0]
     check_section(weak, trk.sections[0], res)
     tr = res.trajectory
     e = weak.engine
@@ -73,15 +73,15 @@ def test_gearbox_torque_limit_active_all_the_way(vt642):
 
 def test_reserve_zero_and_hundred_percent(vt642):
     trk = line(5000.0, 110.0)
-    fast = fastrail.time_optimal(vt642, trk).sections[0]
+    fast = fastrail.time_optimal(vt642, trk, method="paper").sections[0]
     for reserve in (0.0, 1.0):
-        o = fastrail.optimise(vt642, trk, reserve=reserve, n_jobs=1).sections[0]
+        o = fastrail.optimise(vt642, trk, reserve=reserve, n_jobs=1, method="paper").sections[0]
         check_section(vt642, trk.sections[0], o, target=(1 + reserve) * fast.time_s)
         assert o.fuel_kg <= fast.fuel_kg * (1 + 1e-9)
 
 
 def test_converter_at_stall_on_the_first_step(vt642):
-    res = fastrail.time_optimal(vt642, line(800.0, 60.0)).sections[0]
+    res = fastrail.time_optimal(vt642, line(800.0, 60.0), method="paper").sections[0]
     tr = res.trajectory
     stall = vt642.converter.stall_speed_rpm * 2 * np.pi / 60
     # at rest the turbine stands and the engine runs near the converter's stall speed
@@ -111,8 +111,8 @@ def test_fuzz_regression_crawl_keeps_time_continuous_in_s_cr():
                          gradients=[(18098.0, 18541.0, -0.015625), (18541.0, 18591.0, 0.03125)],
                          return_journey=False)
     veh = simple_vehicle()
-    fast = fastrail.time_optimal(veh, trk)
-    opt = fastrail.optimise(veh, trk, reserve=1.0, n_jobs=1)
+    fast = fastrail.time_optimal(veh, trk, method="paper")
+    opt = fastrail.optimise(veh, trk, reserve=1.0, n_jobs=1, method="paper")
     for sec, f, o in zip(trk.sections, fast.sections, opt.sections):
         check_section(veh, sec, o, target=2.0 * f.time_s)
 
@@ -143,7 +143,7 @@ def test_fuzz_regression_converter_at_idle_never_exceeds_full_load(vt642):
     veh = vt642.replace(engine=dataclasses.replace(vt642.engine, aux_const_w=40060.0))
     trk = fastrail.Track(stations_m=[0.0, 500.0, 1000.0], speed_limits=[(0.0, 1000.0, 10 * KMH)],
                          return_journey=False)
-    for journey in (fastrail.time_optimal(veh, trk), fastrail.optimise(veh, trk, reserve=0.05, n_jobs=1)):
+    for journey in (fastrail.time_optimal(veh, trk, method="paper"), fastrail.optimise(veh, trk, reserve=0.05, n_jobs=1, method="paper")):
         for sec, res in zip(trk.sections, journey.sections):
             check_section(veh, sec, res)
             tr = res.trajectory

@@ -25,12 +25,12 @@ def hybrid():
 
 @pytest.fixture(scope="module")
 def hybrid1(hybrid, maintalbahn):
-    return fastrail.optimise(hybrid, maintalbahn, reserve=0.10, n_jobs=2)
+    return fastrail.optimise(hybrid, maintalbahn, reserve=0.10, n_jobs=2, method="paper")
 
 
 @pytest.fixture(scope="module")
 def hybrid2(hybrid, maintalbahn):
-    return fastrail.optimise(hybrid, maintalbahn, reserve=0.10, n_jobs=2, optimise_braking=True)
+    return fastrail.optimise(hybrid, maintalbahn, reserve=0.10, n_jobs=2, optimise_braking=True, method="paper")
 
 
 def recuperation_speeds(vehicle, v0, v_mean):
@@ -112,27 +112,27 @@ def test_hybrid_on_graded_line_and_evaluate_section(hybrid):
         stations_m=[0.0, 4000.0, 9000.0],
         speed_limits=[(0.0, 1500.0, 100 * KMH), (1500.0, 2500.0, 60 * KMH), (2500.0, 9000.0, 110 * KMH)],
         gradients=[(500.0, 2000.0, 0.008), (2500.0, 3500.0, -0.006), (5000.0, 8000.0, 0.005)])
-    opt = fastrail.optimise(hybrid, graded_line, reserve=0.15, n_jobs=1)
+    opt = fastrail.optimise(hybrid, graded_line, reserve=0.15, n_jobs=1, method="paper")
     for sec, res in zip(graded_line.sections, opt.sections):
         check_section(hybrid, sec, res, target=res.target_time_s)
         check_hybrid_section(hybrid, sec, res)
-    one = fastrail.evaluate_section(hybrid, graded_line, 1, 0.6, x=0.3)
+    one = fastrail.evaluate_section(hybrid, graded_line, 1, 0.6, x=0.3, method="paper")
     assert one.x == 0.3 and one.trajectory.is_hybrid
     check_section(hybrid, graded_line.sections[1], one)
 
 
 def test_time_optimal_hybrid_is_purely_diesel_driven(hybrid, maintalbahn):
-    fast = fastrail.time_optimal(hybrid, maintalbahn)
-    same = fastrail.time_optimal(hybrid.as_diesel(), maintalbahn)
+    fast = fastrail.time_optimal(hybrid, maintalbahn, method="paper")
+    same = fastrail.time_optimal(hybrid.as_diesel(), maintalbahn, method="paper")
     assert fast.fuel_kg == same.fuel_kg and fast.time_s == same.time_s
     assert fast.recuperated_kwh == 0.0
 
 
 def test_mg_disabled_reproduces_the_diesel_of_the_same_mass(hybrid, maintalbahn):
-    off = fastrail.optimise(hybrid.replace(mg_enabled=False), maintalbahn, n_jobs=1)
+    off = fastrail.optimise(hybrid.replace(mg_enabled=False), maintalbahn, n_jobs=1, method="paper")
     # the hybrid runs the diesel's running times; give the heavier diesel the same ones
     diesel = fastrail.optimise(hybrid.as_diesel(), maintalbahn, n_jobs=1,
-                               running_times_s=[s.target_time_s for s in off.sections])
+                               running_times_s=[s.target_time_s for s in off.sections], method="paper")
     assert [(s.p_va, s.s_cr_m, s.time_s, s.fuel_kg) for s in off.sections] == \
         [(s.p_va, s.s_cr_m, s.time_s, s.fuel_kg) for s in diesel.sections]
     assert off.fuel_kg == diesel.fuel_kg
@@ -190,11 +190,11 @@ def test_bad_hybrid_input(hybrid, maintalbahn):
     with pytest.raises(FastrailError, match=r"aux_electric_share = 1.5 is outside"):
         hybrid.replace(aux_electric_share=1.5)
     with pytest.raises(FastrailError, match=r"x = 2.5 is outside the allowed range \[-1, 2\]"):
-        fastrail.evaluate_section(hybrid, maintalbahn, 0, 0.5, x=2.5)  # (1, 2]: the recuperation cap
+        fastrail.evaluate_section(hybrid, maintalbahn, 0, 0.5, x=2.5, method="paper")  # (1, 2]: the recuperation cap
     with pytest.raises(FastrailError, match=r"q = 1.5 is outside the allowed range \(0, 1\]"):
-        fastrail.evaluate_section(hybrid, maintalbahn, 0, 0.5, q=1.5)
+        fastrail.evaluate_section(hybrid, maintalbahn, 0, 0.5, q=1.5, method="paper")
     with pytest.raises(FastrailError, match="optimise_braking needs a hybrid"):
-        fastrail.optimise(fastrail.load_vehicle("vt642"), maintalbahn, optimise_braking=True)
+        fastrail.optimise(fastrail.load_vehicle("vt642"), maintalbahn, optimise_braking=True, method="paper")
 
 
 def test_where_pure_mg_drive_still_charges_the_hybrid_recuperates_less(hybrid, graded_line):
@@ -206,7 +206,7 @@ def test_where_pure_mg_drive_still_charges_the_hybrid_recuperates_less(hybrid, g
     tiny = hybrid.replace(battery=dataclasses.replace(hybrid.battery, capacity_wh=150.0))
     tol = fastrail.SearchSettings().soc_tol
     for vehicle, track, reserve, index in ((tiny, line(4000.0, 100.0), 0.1, 0), (hybrid, graded_line, 0.15, 2)):
-        s = fastrail.optimise(vehicle, track, reserve=reserve, n_jobs=1).sections[index]
+        s = fastrail.optimise(vehicle, track, reserve=reserve, n_jobs=1, method="paper").sections[index]
         assert 1.0 < s.x <= 2.0 and abs(s.soc_end - s.soc_start) <= tol
 
 

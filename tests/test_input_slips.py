@@ -12,6 +12,8 @@ from fastrail.io.toml import load_track
 
 from conftest import line
 
+PAPER = fastrail.SearchSettings(method="paper")  # the tests of the sweep machinery run the paper's method
+
 
 # --------------------------------------------------------------------------------------------
 # stations a few metres apart
@@ -21,8 +23,8 @@ from conftest import line
 def test_very_short_subsections_optimise_like_time_optimal(vt642, simple, length):
     trk = line(length, limit_kmh=90.0)
     for vehicle in (vt642, simple):
-        fast = fastrail.time_optimal(vehicle, trk)
-        opt = fastrail.optimise(vehicle, trk, n_jobs=1)  # was: "running time 2.32 s cannot be met" at 1 m
+        fast = fastrail.time_optimal(vehicle, trk, method="paper")
+        opt = fastrail.optimise(vehicle, trk, n_jobs=1, method="paper")  # was: "running time 2.32 s cannot be met" at 1 m
         assert fast.time_s <= opt.time_s + 1e-6
         assert opt.time_s <= 1.10 * fast.time_s + 1e-3  # never more than the reserve asked for
         assert opt.energy_kwh <= fast.energy_kwh * (1 + 1e-6)
@@ -30,9 +32,9 @@ def test_very_short_subsections_optimise_like_time_optimal(vt642, simple, length
 
 def test_short_subsection_in_a_line_and_in_a_sweep(tmp_path, simple):
     trk = fastrail.Track(stations_m=[0.0, 1.0, 3.0, 600.0], speed_limits=[(0.0, 600.0, 20.0)], dwell_s=5.0)
-    opt = fastrail.optimise(simple, trk, n_jobs=1)
+    opt = fastrail.optimise(simple, trk, n_jobs=1, method="paper")
     assert len(opt.sections) == 6
-    res = fastrail.sweep(simple, trk, {"reserve": [0.05, 0.2]}, store=tmp_path / "s.h5", n_jobs=1, progress=False)
+    res = fastrail.sweep(simple, trk, {"reserve": [0.05, 0.2]}, store=tmp_path / "s.h5", n_jobs=1, progress=False, settings=PAPER)
     assert (res.ran, res.failed) == (2, {})
 
 
@@ -40,11 +42,11 @@ def test_infeasible_running_times_name_the_feasible_range(vt642):
     trk = line(1000.0, limit_kmh=90.0)
     with pytest.raises(InfeasibleError, match=r"running_times_s\[0\] = 5000.00 s is above the maximum running time "
                                               r"\d+\.\d\d s \(feasible range \[\d+\.\d\d, \d+\.\d\d\] s\)"):
-        fastrail.optimise(vt642, trk, n_jobs=1, running_times_s=[5000.0])
+        fastrail.optimise(vt642, trk, n_jobs=1, running_times_s=[5000.0], method="paper")
     with pytest.raises(InfeasibleError, match=r"= 10.00 s is below the minimum running time .*feasible range \["):
-        fastrail.optimise(vt642, trk, n_jobs=1, running_times_s=[10.0])
+        fastrail.optimise(vt642, trk, n_jobs=1, running_times_s=[10.0], method="paper")
     with pytest.raises(InfeasibleError, match=r"total_time_s = 5000.00 s cannot be met .*feasible range is \[\d"):
-        fastrail.optimise(vt642, trk, n_jobs=1, total_time_s=5000.0)
+        fastrail.optimise(vt642, trk, n_jobs=1, total_time_s=5000.0, method="paper")
 
 
 # --------------------------------------------------------------------------------------------
@@ -52,7 +54,7 @@ def test_infeasible_running_times_name_the_feasible_range(vt642):
 
 
 def test_to_hdf5_and_json_onto_bad_paths_are_one_line(tmp_path, simple, capsys, monkeypatch):
-    journey = fastrail.time_optimal(simple, line(800.0))
+    journey = fastrail.time_optimal(simple, line(800.0), method="paper")
     folder = tmp_path / "a-folder"
     folder.mkdir()
     with pytest.raises(FastrailError, match=r"cannot write .*a-folder: it is a directory"):
@@ -89,14 +91,14 @@ def test_strings_and_bools_are_not_numbers(tmp_path, vt642):
     with pytest.raises(FastrailError, match=r"dwell_s must be a number, got True"):
         fastrail.Track(stations_m=[0.0, 1000.0], speed_limits=[(0.0, 1000.0, 25.0)], dwell_s=True)
     with pytest.raises(FastrailError, match=r"reserve must be a number, got '0.1'"):
-        fastrail.optimise(vt642, line(1000.0), reserve="0.1")
+        fastrail.optimise(vt642, line(1000.0), reserve="0.1", method="paper")
     toml = tmp_path / "t.toml"
     toml.write_text('kind = "track"\n[line]\nstations_m = [0.0, 1000.0]\n'
                     '[speed_limits]\nforth_kmh = [[0.0, 1000.0, "100"]]\n')
     with pytest.raises(FastrailError, match=r"forth_kmh\[0\]\.v_kmh must be a number, got '100'"):
         load_track(toml)
     with pytest.raises(FastrailError, match=r"vehicle.mass_kg must be a number, got '80000'"):
-        fastrail.sweep(vt642, line(1000.0), {"vehicle.mass_kg": ["80000"]}, store=tmp_path / "s.h5")
+        fastrail.sweep(vt642, line(1000.0), {"vehicle.mass_kg": ["80000"]}, store=tmp_path / "s.h5", settings=PAPER)
     import numpy as np
 
     assert fastrail.Track(stations_m=np.array([0.0, 1000.0]), speed_limits=[(0, 1000, np.float32(25))]).length_m == 1000
@@ -105,14 +107,14 @@ def test_strings_and_bools_are_not_numbers(tmp_path, vt642):
 def test_n_jobs_as_it_behaves(tmp_path, simple):
     trk = line(800.0)
     with pytest.raises(FastrailError, match=r"n_jobs = 0 is outside the allowed range: -1 or \[1, 1024\]"):
-        fastrail.optimise(simple, trk, n_jobs=0)
+        fastrail.optimise(simple, trk, n_jobs=0, method="paper")
     with pytest.raises(FastrailError, match=r"n_jobs must be -1 or a whole number in \[1, 1024\], got 2.0"):
-        fastrail.optimise(simple, trk, n_jobs=2.0)
-    assert fastrail.optimise(simple, trk, n_jobs=-1).time_s > 0  # -1: one worker per subsection
-    res = fastrail.sweep(simple, trk, {"reserve": [0.1]}, store=tmp_path / "s.h5", n_jobs=-1, progress=False)
+        fastrail.optimise(simple, trk, n_jobs=2.0, method="paper")
+    assert fastrail.optimise(simple, trk, n_jobs=-1, method="paper").time_s > 0  # -1: one worker per subsection
+    res = fastrail.sweep(simple, trk, {"reserve": [0.1]}, store=tmp_path / "s.h5", n_jobs=-1, progress=False, settings=PAPER)
     assert res.ran == 1  # -1: one worker per CPU
     with pytest.raises(FastrailError, match=r"n_jobs = -2 is outside the allowed range: -1 or \[1, 4096\]"):
-        fastrail.sweep(simple, trk, {"reserve": [0.1]}, store=tmp_path / "t.h5", n_jobs=-2)
+        fastrail.sweep(simple, trk, {"reserve": [0.1]}, store=tmp_path / "t.h5", n_jobs=-2, settings=PAPER)
 
 
 # --------------------------------------------------------------------------------------------
@@ -133,9 +135,9 @@ def test_an_overlap():
 
 def test_progress_bar_off_a_terminal(tmp_path, simple, capfd):
     trk = line(800.0)
-    fastrail.sweep(simple, trk, {"reserve": [0.1, 0.2]}, store=tmp_path / "a.h5", n_jobs=1)  # stderr is no TTY
+    fastrail.sweep(simple, trk, {"reserve": [0.1, 0.2]}, store=tmp_path / "a.h5", n_jobs=1, settings=PAPER)  # stderr is no TTY
     assert capfd.readouterr().err == ""
-    fastrail.sweep(simple, trk, {"reserve": [0.1, 0.2]}, store=tmp_path / "b.h5", n_jobs=1, progress=True)
+    fastrail.sweep(simple, trk, {"reserve": [0.1, 0.2]}, store=tmp_path / "b.h5", n_jobs=1, progress=True, settings=PAPER)
     assert "2/2" in capfd.readouterr().err
 
 
@@ -147,4 +149,4 @@ def test_a_vehicle_that_cannot_start_even_on_level_track_is_told_so():
     veh = fastrail.load_vehicle("vt642").replace(adhesion_coefficient=0.001)
     with pytest.raises(fastrail.InfeasibleError, match="cannot start even on level track: its starting force of "
                                                        r"\d+ N is not above its rolling resistance of \d+ N"):
-        fastrail.time_optimal(veh, trk)
+        fastrail.time_optimal(veh, trk, method="paper")

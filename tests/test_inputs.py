@@ -84,9 +84,9 @@ def test_gradient_too_steep_names_the_gradient(vt642):
     weak = vt642.replace(adhesion_coefficient=0.05)  # 25.9 kN at the rail: about 28 permille at most
     trk = line(3000.0, gradients=[(1000.0, 2000.0, 0.05)])
     with pytest.raises(InfeasibleError, match=r"uphill of 50.0 permille from 1000 m is too steep.*below 2\d\.\d"):
-        fastrail.time_optimal(weak, trk)
+        fastrail.time_optimal(weak, trk, method="paper")
     with pytest.raises(InfeasibleError, match=r"too steep"):
-        fastrail.optimise(weak, trk)
+        fastrail.optimise(weak, trk, method="paper")
     raises(r"gradients\[0\]\.value = 0.2 is outside the allowed range \[-0.1, 0.1\]", line, 3000.0,
            gradients=[(1000.0, 2000.0, 0.2)])
 
@@ -101,9 +101,9 @@ def test_reserve_target_index_pva_ranges(vt642):
     raises(r"q = 0 is outside the allowed range \(0, 1\]", fastrail.evaluate_section, vt642, trk, 0, 0.5, q=0.0)
     raises(r"x = 0.5: the boosting factor needs a hybrid vehicle", fastrail.evaluate_section, vt642, trk, 0, 0.5,
            x=0.5)
-    fastest = fastrail.time_optimal(vt642, trk).sections[0].time_s
+    fastest = fastrail.time_optimal(vt642, trk, method="paper").sections[0].time_s
     with pytest.raises(InfeasibleError, match=r"subsection 0 .*target_time_s = 50 s cannot be met.*takes \d+"):
-        fastrail.evaluate_section(vt642, trk, 0, 1.0, target_time_s=50.0)
+        fastrail.evaluate_section(vt642, trk, 0, 1.0, target_time_s=50.0, method="paper")
     assert fastest > 50.0
 
 
@@ -139,9 +139,9 @@ def test_running_times(vt642):
     raises(r"running_times_s needs one time per subsection \(2\), got 1", fastrail.optimise, vt642, trk,
            running_times_s=[200.0])
     with pytest.raises(InfeasibleError, match=r"subsection 1 .*running_times_s\[1\] = 100.00 s is below the minimum"):
-        fastrail.optimise(vt642, trk, running_times_s=[300.0, 100.0])
+        fastrail.optimise(vt642, trk, running_times_s=[300.0, 100.0], method="paper")
     raises(r"running_times_s\[0\] must be finite", fastrail.optimise, vt642, trk, running_times_s=[math.nan, 200.0])
-    fast = fastrail.time_optimal(vt642, trk)
+    fast = fastrail.time_optimal(vt642, trk, method="paper")
     want = [1.2 * s.time_s for s in fast.sections]
-    opt = fastrail.optimise(vt642, trk, running_times_s=want, n_jobs=1)
+    opt = fastrail.optimise(vt642, trk, running_times_s=want, n_jobs=1, method="paper")
     assert [abs(s.time_s - w) <= 0.1 for s, w in zip(opt.sections, want)] == [True, True]

@@ -32,15 +32,15 @@ def test_optimised_journey_invariants(vt642, maintalbahn, time_optimal_journey, 
 
 
 def test_graded_line_all_kinds_of_run(vt642, graded_line):
-    fast = fastrail.time_optimal(vt642, graded_line)
-    opt = fastrail.optimise(vt642, graded_line, reserve=0.15, n_jobs=1)
+    fast = fastrail.time_optimal(vt642, graded_line, method="paper")
+    opt = fastrail.optimise(vt642, graded_line, reserve=0.15, n_jobs=1, method="paper")
     for sec, f, o in zip(graded_line.sections, fast.sections, opt.sections):
         check_section(vt642, sec, f)
         check_section(vt642, sec, o, target=1.15 * f.time_s)
         assert o.fuel_kg < f.fuel_kg
-    one = fastrail.evaluate_section(vt642, graded_line, 1, 0.7)
+    one = fastrail.evaluate_section(vt642, graded_line, 1, 0.7, method="paper")
     check_section(vt642, graded_line.sections[1], one)
-    timed = fastrail.evaluate_section(vt642, graded_line, 0, 0.6, target_time_s=fast.sections[0].time_s * 1.2)
+    timed = fastrail.evaluate_section(vt642, graded_line, 0, 0.6, target_time_s=fast.sections[0].time_s * 1.2, method="paper")
     check_section(vt642, graded_line.sections[0], timed, target=fast.sections[0].time_s * 1.2)
 
 
@@ -48,7 +48,7 @@ def test_downhill_cruise_brakes_to_hold_the_limit(vt642):
     from conftest import line
 
     trk = line(6000.0, 80.0, gradients=[(500.0, 5500.0, -0.025)])
-    res = fastrail.time_optimal(vt642, trk).sections[0]
+    res = fastrail.time_optimal(vt642, trk, method="paper").sections[0]
     check_section(vt642, trk.sections[0], res)
     tr = res.trajectory
     holding = (tr.regime == fastrail.kernels.codes.CRUISE) & (tr.s_m > 1500) & (tr.s_m < 5000)
@@ -59,8 +59,8 @@ def test_downhill_cruise_brakes_to_hold_the_limit(vt642):
 @pytest.mark.parametrize("reserve", [0.0, 0.05, 0.3, 1.0])
 def test_simple_vehicle_invariants(reserve, graded_line):
     veh = simple_vehicle(regen_fraction=0.3)
-    fast = fastrail.time_optimal(veh, graded_line)
-    opt = fastrail.optimise(veh, graded_line, reserve=reserve, n_jobs=1)
+    fast = fastrail.time_optimal(veh, graded_line, method="paper")
+    opt = fastrail.optimise(veh, graded_line, reserve=reserve, n_jobs=1, method="paper")
     assert opt.fuel_l is None and fast.fuel_l is None
     for sec, f, o in zip(graded_line.sections, fast.sections, opt.sections):
         check_section(veh, sec, f)
@@ -72,6 +72,6 @@ def test_short_section_below_braking_distance(vt642):
     from conftest import line
 
     trk = line(150.0, 120.0)  # far shorter than the braking distance from line speed
-    res = fastrail.time_optimal(vt642, trk).sections[0]
+    res = fastrail.time_optimal(vt642, trk, method="paper").sections[0]
     check_section(vt642, trk.sections[0], res)
     assert res.trajectory.v_m_s.max() < 120 / 3.6

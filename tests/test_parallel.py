@@ -10,7 +10,7 @@ def fingerprint(j):
 
 
 def test_n_jobs_gives_bitwise_identical_results(vt642, maintalbahn, optimised_journey):
-    two = fastrail.optimise(vt642, maintalbahn, reserve=0.10, n_jobs=2)
+    two = fastrail.optimise(vt642, maintalbahn, reserve=0.10, n_jobs=2, method="paper")
     assert fingerprint(two) == fingerprint(optimised_journey)
     assert [s.index for s in two.sections] == list(range(26))
     for a, b in zip(two.sections, optimised_journey.sections):
@@ -18,7 +18,7 @@ def test_n_jobs_gives_bitwise_identical_results(vt642, maintalbahn, optimised_jo
 
 
 def test_run_to_run_identical(vt642, maintalbahn, optimised_journey):
-    again = fastrail.optimise(vt642, maintalbahn, reserve=0.10, n_jobs=1)
+    again = fastrail.optimise(vt642, maintalbahn, reserve=0.10, n_jobs=1, method="paper")
     assert fingerprint(again) == fingerprint(optimised_journey)
 
 

@@ -33,7 +33,7 @@ def panel_labels(fig):
 @pytest.fixture(scope="module")
 def hybrid_runs(maintalbahn):
     h = fastrail.load_vehicle("vt642-hybrid")
-    return fastrail.time_optimal(h, maintalbahn), fastrail.optimise(h, maintalbahn, n_jobs=1)
+    return fastrail.time_optimal(h, maintalbahn, method="paper"), fastrail.optimise(h, maintalbahn, n_jobs=1, method="paper")
 
 
 def test_diesel_journey_with_reference(tmp_path, optimised_journey, time_optimal_journey, maintalbahn):
@@ -123,7 +123,7 @@ def test_limit_pieces_rebuilt_from_the_result(tmp_path, optimised_journey, maint
 
 
 def test_simple_vehicle_on_own_line(tmp_path, simple, graded_line):
-    res = fastrail.optimise(simple, graded_line, n_jobs=1)
+    res = fastrail.optimise(simple, graded_line, n_jobs=1, method="paper")
     fig = fp.plot_journey(res, out=tmp_path / "simple.png")
     assert panel_labels(fig) == ["speed [km/h]", "power [kW]"]
     assert "kWh" in fig.get_suptitle()
@@ -152,7 +152,7 @@ def test_bad_requests(optimised_journey, simple, graded_line):
         fp.plot_journey(optimised_journey, panels=("speed", "torque"))
     with pytest.raises(FastrailError, match="section = 26 is outside"):
         fp.plot_speed(optimised_journey, section=26)
-    other = fastrail.time_optimal(simple, graded_line)
+    other = fastrail.time_optimal(simple, graded_line, method="paper")
     with pytest.raises(FastrailError, match="same line"):
         fp.plot_speed(optimised_journey, reference=other)
     with pytest.raises(FastrailError, match="JourneyResult or SectionResult"):

@@ -50,8 +50,8 @@ def test_random_runs_arrive(seed, vt642):
 def test_random_journeys_optimise(seed, vt642):
     rng = np.random.default_rng(100 + seed)
     trk = random_track(rng)
-    fast = fastrail.time_optimal(vt642, trk)
-    opt = fastrail.optimise(vt642, trk, reserve=float(rng.uniform(0.02, 0.3)), n_jobs=1)
+    fast = fastrail.time_optimal(vt642, trk, method="paper")
+    opt = fastrail.optimise(vt642, trk, reserve=float(rng.uniform(0.02, 0.3)), n_jobs=1, method="paper")
     reserve = opt.settings["reserve"]
     for sec, f, o in zip(trk.sections, fast.sections, opt.sections):
         check_section(vt642, sec, f)

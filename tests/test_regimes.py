@@ -74,11 +74,11 @@ def test_eco_takes_the_cheapest_of_its_variants_per_subsection():
     coasting ahead (measured +9.8 % and +6.5 % above the DP): ``optimise`` takes the cheaper, and never more
     than the eco family without it or the paper's family on the braking curves."""
     vehicle = VEHICLES["simple"]
-    t = fastrail.time_optimal(vehicle, DIP).sections[0].time_s * 1.05
+    t = fastrail.time_optimal(vehicle, DIP, method="paper").sections[0].time_s * 1.05
     eco = fastrail.optimise(vehicle, DIP, running_times_s=[t], n_jobs=1, method="eco").sections[0]
     drops = fastrail.optimise(vehicle, DIP, running_times_s=[t], n_jobs=1,
                               settings=fastrail.SearchSettings(method="eco", coast_descents=False)).sections[0]
-    curve = fastrail.optimise(vehicle, DIP, running_times_s=[t], n_jobs=1, braking="curve").sections[0]
+    curve = fastrail.optimise(vehicle, DIP, running_times_s=[t], n_jobs=1, braking="curve", method="paper").sections[0]
     assert eco.energy_j <= drops.energy_j and eco.energy_j <= curve.energy_j
     assert abs(eco.time_s - t) <= fastrail.SearchSettings().time_tol_s
     # and the trajectory is the chosen variant's run: its own totals
@@ -88,8 +88,8 @@ def test_eco_takes_the_cheapest_of_its_variants_per_subsection():
 def drop_runs(name, reserve):
     """(paper, eco, DP reference) on the drop line at the paper method's minimum time x (1 + reserve)."""
     vehicle = VEHICLES[name]
-    t = fastrail.time_optimal(vehicle, DROP).sections[0].time_s * (1.0 + reserve)
-    paper = fastrail.optimise(vehicle, DROP, running_times_s=[t], n_jobs=1).sections[0]
+    t = fastrail.time_optimal(vehicle, DROP, method="paper").sections[0].time_s * (1.0 + reserve)
+    paper = fastrail.optimise(vehicle, DROP, running_times_s=[t], n_jobs=1, method="paper").sections[0]
     eco = fastrail.optimise(vehicle, DROP, running_times_s=[t], n_jobs=1, method="eco").sections[0]
     return t, paper, eco, optimal_reference(vehicle, DROP, 0, t, grid=GRID)
 
@@ -112,10 +112,10 @@ def test_eco_coasts_into_the_drop_near_the_optimum(reserve):
 @pytest.mark.parametrize("name", list(VEHICLES))
 def test_eco_coasts_into_the_drop_and_holds_the_limit(name):
     vehicle = VEHICLES[name]
-    t = fastrail.time_optimal(vehicle, DROP).sections[0].time_s * 1.05
-    paper = fastrail.optimise(vehicle, DROP, running_times_s=[t], n_jobs=1).sections[0]
+    t = fastrail.time_optimal(vehicle, DROP, method="paper").sections[0].time_s * 1.05
+    paper = fastrail.optimise(vehicle, DROP, running_times_s=[t], n_jobs=1, method="paper").sections[0]
     eco = fastrail.optimise(vehicle, DROP, running_times_s=[t], n_jobs=1, method="eco").sections[0]
-    curve = fastrail.optimise(vehicle, DROP, running_times_s=[t], n_jobs=1, braking="curve").sections[0]
+    curve = fastrail.optimise(vehicle, DROP, running_times_s=[t], n_jobs=1, braking="curve", method="paper").sections[0]
     assert abs(eco.time_s - t) <= fastrail.SearchSettings().time_tol_s
     # never worse than the paper's family on the same braking curves, also at 5 % (where the eco family
     # alone cannot run fast enough and the subsection falls back to it)
@@ -150,8 +150,8 @@ def graded_runs(track, reserve):
     """(target, paper, eco, DP reference) of the simple vehicle on ``track`` at the paper method's minimum
     time x (1 + reserve)."""
     vehicle = VEHICLES["simple"]
-    t = fastrail.time_optimal(vehicle, track).sections[0].time_s * (1.0 + reserve)
-    paper = fastrail.optimise(vehicle, track, running_times_s=[t], n_jobs=1).sections[0]
+    t = fastrail.time_optimal(vehicle, track, method="paper").sections[0].time_s * (1.0 + reserve)
+    paper = fastrail.optimise(vehicle, track, running_times_s=[t], n_jobs=1, method="paper").sections[0]
     eco = fastrail.optimise(vehicle, track, running_times_s=[t], n_jobs=1, method="eco").sections[0]
     return t, paper, eco, optimal_reference(vehicle, track, 0, t, grid=GRID)
 
@@ -236,11 +236,23 @@ def test_twin_equals_kernel(name, track, kind):
 
 @pytest.mark.parametrize("name", list(VEHICLES))
 def test_without_limit_drops_eco_is_the_curve_method(name):
+    """On level track without drops the eco family is the paper's family on the braking curves, bit for bit;
+    ``optimise`` then takes it, or for a vehicle that recuperates the paper's gentler constant deceleration
+    where that is cheaper."""
+    from fastrail.solve.sections import search_rows
+
     vehicle = VEHICLES[name]
     for reserve in (0.05, 0.15):
-        curve = fastrail.optimise(vehicle, LEVEL, reserve=reserve, n_jobs=1, braking="curve")
+        curve = fastrail.optimise(vehicle, LEVEL, reserve=reserve, n_jobs=1, braking="curve", method="paper")
+        paper = fastrail.optimise(vehicle, LEVEL, running_times_s=[curve.sections[0].target_time_s], n_jobs=1,
+                                  method="paper")
         eco = fastrail.optimise(vehicle, LEVEL, reserve=reserve, n_jobs=1, method="eco")
         a, b = curve.sections[0], eco.sections[0]
+        family = search_rows(vehicle, LEVEL, [a.target_time_s], 1, 1.0, False, fastrail.SearchSettings(method="eco"))
+        assert family == search_rows(vehicle, LEVEL, [a.target_time_s], 1, 1.0, False,
+                                     fastrail.SearchSettings(method="paper", braking="curve"))
+        if vehicle.can_optimise_braking and paper.sections[0].energy_j < a.energy_j:
+            a = paper.sections[0]
         assert (a.p_va, a.s_cr_m, a.time_s, a.energy_j) == (b.p_va, b.s_cr_m, b.time_s, b.energy_j)
 
 
@@ -260,9 +272,11 @@ def test_time_continuous_in_p_va_across_the_coasting_entry():
 INVARIANT_VEHICLES = {**TWIN_VEHICLES, "vt642-hybrid": fastrail.load_vehicle("vt642-hybrid")}
 INVARIANT_TRACKS = {"dip": DIP, "descent": DESCENT, "hump": HUMP, "graded": GRADED}
 CHARGING_OVER_FULL_LOAD = pytest.mark.xfail(strict=True, reason=(
-    "found here, not the eco family's: a hybrid charging on top of traction (mode 4) asks the engine up to 4 % "
-    "above its full-load torque (1499 against 1444 Nm at low speed; method='paper' on this line and on the hump "
-    "alike); not investigated here (a fix may move Table II)"))
+    "found here, not the eco family's (method='paper' alike): where the SOC balance needs x > 1 (the M/G drives "
+    "alone, a steep descent recharges), the acceleration drains the battery to its floor; there the M/G must "
+    "generate for the electric auxiliaries (mode 4) while the engine is already at full load for traction, "
+    "3.8 % above its full-load torque (1499 against 1444 Nm). The force of the phase would have to leave that "
+    "power to the M/G; not fixed yet (the built-in line, level, never needs x > 1)"))
 
 
 @pytest.mark.parametrize("name, track", [

@@ -10,7 +10,7 @@ from fastrail.kernels.search import feasible_p_range, fuel_at, optimise_section,
 from fastrail.kernels.section import NO_COAST, run
 from fastrail.kernels.pack import max_steps_for, pack_limits, pack_section, pack_vehicle
 
-S = fastrail.SearchSettings()
+S = fastrail.SearchSettings(method="paper")
 
 
 def packed(vehicle, section):
@@ -69,8 +69,8 @@ def test_golden_section_agrees_with_scipy_bounded(vt642, maintalbahn):
 
 
 def test_time_optimal_is_the_fastest_and_reserve_zero_is_feasible(vt642, maintalbahn):
-    fast = fastrail.time_optimal(vt642, maintalbahn)
-    opt0 = fastrail.optimise(vt642, maintalbahn, reserve=0.0, n_jobs=1)
+    fast = fastrail.time_optimal(vt642, maintalbahn, method="paper")
+    opt0 = fastrail.optimise(vt642, maintalbahn, reserve=0.0, n_jobs=1, method="paper")
     for f, o in zip(fast.sections, opt0.sections):
         assert abs(o.time_s - f.time_s) <= 0.1
         assert o.fuel_kg <= f.fuel_kg * (1 + 1e-6)

@@ -49,7 +49,7 @@ from fastrail.kernels.search import (
 from fastrail.kernels.section import NO_COAST, run
 from fastrail.track import KMH
 
-S = fastrail.SearchSettings()
+S = fastrail.SearchSettings(method="paper")
 SLOPE_MARGIN = 2.0  # a local slope may change by this factor between the search's point and the oracle's
 ROUNDING = 1e-9  # relative: costs the search and the oracle take from the very same run agree to this
 ROOT_XTOL = 1e-9  # the oracles' own root tolerance (s_cr [m], x [-]): far below every search tolerance
@@ -526,7 +526,7 @@ def test_optimise_braking_runs_again_with_the_fallbacks_where_a_q_needs_them():
     full = optimise_braking(c.veh, c.sec, c.length, target, c.soc0, c.lim)
     assert full.status == SEARCH_OK
     # the journey API takes the second call's result: the same plan, and it meets the time
-    sec = fastrail.optimise(HYBRID, DESCENT, running_times_s=[target], optimise_braking=True, n_jobs=1).sections[0]
+    sec = fastrail.optimise(HYBRID, DESCENT, running_times_s=[target], optimise_braking=True, n_jobs=1, method="paper").sections[0]
     assert (sec.q, sec.p_va, sec.s_cr_m, sec.x) == (full.q, full.p_va, full.s_cr_m, full.x)
     assert abs(sec.time_s - target) <= S.time_tol_s
 

@@ -23,6 +23,8 @@ import fastrail
 from fastrail import FastrailError
 from fastrail.io.sweep_store import _salvage, read_sweep
 
+PAPER = fastrail.SearchSettings(method="paper")  # the tests of the sweep machinery run the paper's method
+
 LONG = os.environ.get("FASTRAIL_FUZZ") == "long"
 SRC = os.path.join(os.path.dirname(__file__), "..", "src")
 
@@ -41,7 +43,8 @@ _WRITER = textwrap.dedent("""
             backend=backend if backend in ("threads", "loky") else "threads", n_jobs=1 if backend == "serial" else 2)
         t0 = time.time()
         try:
-            r = fastrail.sweep(vehicle, line, grid, store=store, progress=False, batch_size=4, **kw)
+            r = fastrail.sweep(vehicle, line, grid, store=store, progress=False, batch_size=4,
+                               settings=fastrail.SearchSettings(method="paper"), **kw)
             out = {"ran": r.ran, "skipped": r.skipped}
         except fastrail.FastrailError as exc:
             out = {"refused": str(exc)}
@@ -133,7 +136,7 @@ def test_lock_names_live_writer_and_stale_lock_is_taken_over(tmp_path, simple):
             _WriterLock(store).acquire()
         line = fastrail.Track(stations_m=[0.0, 800.0], speed_limits=[(0.0, 800.0, 20.0)], return_journey=False)
         with pytest.raises(FastrailError, match="is being written by another sweep"):
-            fastrail.sweep(simple, line, {"reserve": [0.1]}, store=store, progress=False)
+            fastrail.sweep(simple, line, {"reserve": [0.1]}, store=store, progress=False, settings=PAPER)
     finally:
         lock.release()
     assert _live_writer(store) is None and not os.path.exists(store + ".lock")
@@ -255,11 +258,11 @@ def test_store_path_errors_are_one_line(tmp_path, simple, monkeypatch):
     line = fastrail.Track(stations_m=[0.0, 800.0], speed_limits=[(0.0, 800.0, 20.0)], return_journey=False)
     (tmp_path / "dir.h5").mkdir()
     with pytest.raises(FastrailError, match=r"cannot write .*dir.h5: it is a directory"):
-        fastrail.sweep(simple, line, {"reserve": [0.1]}, store=tmp_path / "dir.h5", progress=False)
+        fastrail.sweep(simple, line, {"reserve": [0.1]}, store=tmp_path / "dir.h5", progress=False, settings=PAPER)
     with pytest.raises(FastrailError, match=r"cannot read .*dir.h5: it is a directory"):
         read_sweep(tmp_path / "dir.h5")
     with pytest.raises(FastrailError, match=r"the folder .*missing does not exist"):
-        fastrail.sweep(simple, line, {"reserve": [0.1]}, store=tmp_path / "missing" / "s.h5", progress=False)
+        fastrail.sweep(simple, line, {"reserve": [0.1]}, store=tmp_path / "missing" / "s.h5", progress=False, settings=PAPER)
     import h5py as h5
 
     real = h5.File
@@ -271,7 +274,7 @@ def test_store_path_errors_are_one_line(tmp_path, simple, monkeypatch):
 
     monkeypatch.setattr(h5, "File", full_disk)
     with pytest.raises(FastrailError, match=r"cannot write .*full.h5: No space left on device"):
-        fastrail.sweep(simple, line, {"reserve": [0.1]}, store=tmp_path / "full.h5", progress=False)
+        fastrail.sweep(simple, line, {"reserve": [0.1]}, store=tmp_path / "full.h5", progress=False, settings=PAPER)
     monkeypatch.undo()
     assert sorted(os.listdir(tmp_path)) == ["dir.h5"]
 
@@ -281,7 +284,7 @@ def test_store_of_format_version_1_reads_and_resumes(tmp_path, simple):
     line = fastrail.Track(stations_m=[0.0, 800.0, 1500.0], speed_limits=[(0.0, 1500.0, 20.0)], dwell_s=10.0)
     grid = {"reserve": [0.05, 0.1, 0.2]}
     new = tmp_path / "new.h5"
-    fastrail.sweep(simple, line, grid, store=new, n_jobs=1, progress=False)
+    fastrail.sweep(simple, line, grid, store=new, n_jobs=1, progress=False, settings=PAPER)
     rows = _rows(new)
     old = tmp_path / "old.h5"
     with h5py.File(new, "r") as src, h5py.File(old, "w", libver="latest") as dst:
@@ -291,6 +294,6 @@ def test_store_of_format_version_1_reads_and_resumes(tmp_path, simple):
         for name in rows.dtype.names:
             dst.create_dataset(name, data=rows[name], maxshape=(None,) + rows[name].shape[1:], chunks=True)
     assert read_sweep(old).tobytes() == read_sweep(new).tobytes()
-    res = fastrail.sweep(simple, line, grid, store=old, n_jobs=1, progress=False)
+    res = fastrail.sweep(simple, line, grid, store=old, n_jobs=1, progress=False, settings=PAPER)
     assert (res.ran, res.skipped) == (0, 3)
     assert _rows(old).tobytes() == rows.tobytes()

@@ -33,7 +33,7 @@ def test_minimum_time_run_matches_closed_form(length):
     # power cap out of reach, no speed limit reached: the run is pure constant-force acceleration
     veh = simple_vehicle(davis_b_n_s_m=0.0, power_max_w=1e12, speed_max_m_s=140.0, force_max_n=60000.0)
     trk = line(length, 500.0)
-    res = fastrail.time_optimal(veh, trk).sections[0]
+    res = fastrail.time_optimal(veh, trk, method="paper").sections[0]
     t_exact, v_peak = closed_form_min_time(veh, length)
     # explicit Euler in speed with 1 s steps: the resistance lags by half a step on average, a
     # relative time error of order dt * (dR/dv) / m_e ~ 1e-4 here; 1e-3 leaves room, not slack
@@ -69,7 +69,7 @@ def test_optimal_coast_to_brake_speed(length, reserve):
     """
     veh = simple_vehicle(regen_fraction=0.0, power_max_w=2e6, speed_max_m_s=60.0)
     trk = line(length, 250.0)
-    settings = fastrail.SearchSettings(p_tol=1e-6)
+    settings = fastrail.SearchSettings(p_tol=1e-6, method="paper")
     res = fastrail.optimise(veh, trk, reserve=reserve, n_jobs=1, settings=settings).sections[0]
     v_hold = res.p_va * veh.speed_max_m_s
     # interior optimum: not the speed cap (p_va = 1) to the golden section's resolution. At 5 % the
@@ -89,7 +89,7 @@ def test_energy_falls_and_is_convex_in_the_reserve():
     trk = fastrail.Track(stations_m=[0.0, 2500.0, 6000.0], speed_limits=[(0.0, 6000.0, 33.0)],
                          return_journey=False)
     reserves = np.array([0.02, 0.05, 0.10, 0.15, 0.20, 0.30, 0.40])
-    energy = np.array([fastrail.optimise(veh, trk, reserve=r, n_jobs=1).energy_kwh for r in reserves])
+    energy = np.array([fastrail.optimise(veh, trk, reserve=r, n_jobs=1, method="paper").energy_kwh for r in reserves])
     slopes = np.diff(energy) / np.diff(reserves)
     assert np.all(slopes < 0.0), energy
     assert np.all(np.diff(slopes) > 0.0), slopes

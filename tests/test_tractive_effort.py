@@ -28,6 +28,8 @@ from fastrail.vehicles.resistance import Davis, Wende
 from conftest import simple_vehicle
 from te_oracle import minimum_running_time_s
 
+PAPER = fastrail.SearchSettings(method="paper")  # the tests of the sweep machinery run the paper's method
+
 RTOL = 1e-9
 ATOL = 1e-9
 NO_COAST = kernel_section.NO_COAST
@@ -187,8 +189,8 @@ def test_dp_kernel_equals_twin(vehicle):
 
 def test_time_optimal_optimise_hdf5_and_energy_flow(tmp_path):
     line = short_line()
-    fast = fastrail.time_optimal(TE_REGEN, line)
-    best = fastrail.optimise(TE_REGEN, line, reserve=0.10, n_jobs=1)
+    fast = fastrail.time_optimal(TE_REGEN, line, method="paper")
+    best = fastrail.optimise(TE_REGEN, line, reserve=0.10, n_jobs=1, method="paper")
     assert best.energy_kwh < fast.energy_kwh and best.time_s == pytest.approx(
         sum(s.time_s for s in fast.sections) * 1.1 + 30.0, abs=0.05)
     best.to_hdf5(tmp_path / "te.h5")
@@ -201,19 +203,19 @@ def test_time_optimal_optimise_hdf5_and_energy_flow(tmp_path):
 def test_sweep_and_compare(tmp_path):
     line = short_line()
     res = fastrail.sweep(TE, line, {"reserve": [0.05, 0.10], "vehicle.mass_kg": [80e3, 90e3]},
-                         store=tmp_path / "s.h5", n_jobs=1, progress=False)
+                         store=tmp_path / "s.h5", n_jobs=1, progress=False, settings=PAPER)
     table = fastrail.read_sweep(tmp_path / "s.h5")
     assert len(table) == 4 and np.all(table["energy_kwh"] > 0.0) and np.all(np.isnan(table["fuel_l"]))
     assert res is not None
-    cmp = fastrail.compare(line, [TE, simple_vehicle()], n_jobs=1)
+    cmp = fastrail.compare(line, [TE, simple_vehicle()], n_jobs=1, method="paper")
     row = cmp.rows[0]
     assert row.kind == "tractive-effort" and row.energy_kwh > 0.0 and row.grid_kwh == pytest.approx(row.energy_kwh)
 
 
 def test_optimal_reference_and_gap():
     line = short_line()
-    fast = fastrail.time_optimal(TE, line)
-    best = fastrail.optimise(TE, line, n_jobs=1)
+    fast = fastrail.time_optimal(TE, line, method="paper")
+    best = fastrail.optimise(TE, line, n_jobs=1, method="paper")
     target = best.sections[0].time_s
     r = fastrail.optimal_reference(TE, line, 0, target, refine=False)
     assert r.fuel_kg == 0.0 and r.energy_j > 0.0 and r.time_s <= target + 0.1
@@ -229,7 +231,7 @@ def test_readers_run(tmp_path):
             pytest.importorskip("yaml")
         veh = fastrail.load_vehicle(examples / name)
         assert isinstance(veh, fastrail.TractiveEffortVehicle)
-        assert fastrail.time_optimal(veh, short_line()).time_s > 0.0
+        assert fastrail.time_optimal(veh, short_line(), method="paper").time_s > 0.0
 
 
 def test_plot(tmp_path):
@@ -239,7 +241,7 @@ def test_plot(tmp_path):
     matplotlib.use("Agg")
     from fastrail import plot
 
-    fast = fastrail.time_optimal(TE, short_line())
+    fast = fastrail.time_optimal(TE, short_line(), method="paper")
     plot.plot_speed(fast, out=tmp_path / "speed.png")
     plot.plot_journey(fast, out=tmp_path / "journey.png")
     assert (tmp_path / "speed.png").stat().st_size > 0 and (tmp_path / "journey.png").stat().st_size > 0
@@ -286,8 +288,8 @@ def test_fbs_db642_minimum_running_time_against_an_ode_and_the_vt642():
     oracle = sum(minimum_running_time_s(s, te.mass_kg, te.rot_factor, (te.effort_speeds_m_s, te.effort_forces_n),
                                         te.davis_coefficients, te.brake_decel_m_s2, te.accel_max_m_s2,
                                         te.speed_max_m_s) for s in line.sections)
-    kernel = sum(s.time_s for s in fastrail.time_optimal(te, line).sections)
-    hydro = sum(s.time_s for s in fastrail.time_optimal(vt642, line).sections)
+    kernel = sum(s.time_s for s in fastrail.time_optimal(te, line, method="paper").sections)
+    hydro = sum(s.time_s for s in fastrail.time_optimal(vt642, line, method="paper").sections)
     print(f"oracle {oracle:.1f} s, TE {kernel:.1f} s ({100 * (kernel / oracle - 1):+.2f} %), "
           f"VT642 {hydro:.1f} s ({100 * (hydro / oracle - 1):+.2f} %)")
     assert kernel == pytest.approx(oracle, rel=0.005)

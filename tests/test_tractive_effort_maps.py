@@ -21,6 +21,8 @@ from fastrail.testing.twin_dp import build_problem_reference, solve_reference
 from fastrail.track import KMH
 from test_tractive_effort import TE, assert_twin_matches, one_section, short_line, te_vehicle
 
+PAPER = fastrail.SearchSettings(method="paper")  # the tests of the sweep machinery run the paper's method
+
 EXAMPLES = Path(__file__).parents[1] / "examples"
 NO_COAST = kernel_section.NO_COAST
 
@@ -72,21 +74,21 @@ def test_constant_map_equals_constant_efficiency():
     assert np.all(tab == 0.82)
     a, b = TE, te_vehicle(efficiency=None, efficiency_map=const)
     line = short_line()
-    for x, y in ((fastrail.time_optimal(a, line), fastrail.time_optimal(b, line)),
-                 (fastrail.optimise(a, line, n_jobs=1), fastrail.optimise(b, line, n_jobs=1)),
+    for x, y in ((fastrail.time_optimal(a, line, method="paper"), fastrail.time_optimal(b, line, method="paper")),
+                 (fastrail.optimise(a, line, n_jobs=1, method="paper"), fastrail.optimise(b, line, n_jobs=1, method="paper")),
                  (fastrail.optimise(a, line, n_jobs=1, method="eco"), fastrail.optimise(b, line, n_jobs=1, method="eco"))):
         for s, t in zip(x.sections, y.sections):
             assert t.energy_j == pytest.approx(s.energy_j, rel=1e-12) and t.time_s == pytest.approx(s.time_s, rel=1e-12)
     da, db = diesel(), diesel(efficiency=None, efficiency_map=const)
-    x, y = fastrail.optimise(da, line, n_jobs=1), fastrail.optimise(db, line, n_jobs=1)
+    x, y = fastrail.optimise(da, line, n_jobs=1, method="paper"), fastrail.optimise(db, line, n_jobs=1, method="paper")
     assert y.fuel_l == pytest.approx(x.fuel_l, rel=1e-12) and y.time_s == pytest.approx(x.time_s, rel=1e-12)
 
 
 def test_the_map_changes_the_energy_as_it_should():
     line = short_line()
     low = te_vehicle(efficiency=0.55)
-    e_map = fastrail.time_optimal(TE_MAP, line).energy_kwh
-    assert fastrail.time_optimal(TE, line).energy_kwh * 0.82 / 0.86 < e_map < fastrail.time_optimal(low, line).energy_kwh
+    e_map = fastrail.time_optimal(TE_MAP, line, method="paper").energy_kwh
+    assert fastrail.time_optimal(TE, line, method="paper").energy_kwh * 0.82 / 0.86 < e_map < fastrail.time_optimal(low, line, method="paper").energy_kwh
 
 
 # ---------------------------------------------------------------------------------------------
@@ -125,7 +127,7 @@ def test_dp_kernel_equals_twin(vehicle):
 
 def test_diesel_fuel_idle_floor_litres_and_the_fuel_map_along_the_run():
     line = short_line()
-    fast, best = fastrail.time_optimal(DIESEL, line), fastrail.optimise(DIESEL, line, reserve=0.10, n_jobs=1)
+    fast, best = fastrail.time_optimal(DIESEL, line, method="paper"), fastrail.optimise(DIESEL, line, reserve=0.10, n_jobs=1, method="paper")
     for j in (fast, best):
         assert j.fuel_l == pytest.approx(j.fuel_kg / DIESEL.fuel_density_kg_l, rel=1e-12) and j.fuel_kg > 0.0
         assert j.energy_kwh == pytest.approx(j.fuel_kg * FUEL.fuel_lhv_j_kg / 3.6e6, rel=1e-12)
@@ -147,7 +149,7 @@ def test_diesel_fuel_idle_floor_litres_and_the_fuel_map_along_the_run():
 
 @pytest.mark.parametrize("vehicle", [TE_MAP, DIESEL, DIESEL_MAP], ids=IDS)
 def test_energy_flow_closes(vehicle, tmp_path):
-    best = fastrail.optimise(vehicle, short_line(), reserve=0.10, n_jobs=1)
+    best = fastrail.optimise(vehicle, short_line(), reserve=0.10, n_jobs=1, method="paper")
     best.to_hdf5(tmp_path / "j.h5")
     flow = fastrail.read_hdf5(tmp_path / "j.h5").energy_flow()  # the vehicle rebuilt from its JSON
     assert flow.vehicle_kind == ("simple" if vehicle.cost_is_energy else "diesel-tractive-effort")
@@ -172,7 +174,7 @@ def test_energy_flow_closes(vehicle, tmp_path):
 @pytest.mark.parametrize("vehicle", [TE_MAP, DIESEL_MAP], ids=["te-map", "diesel-map"])
 def test_optimise_against_the_dp_reference(vehicle):
     line = short_line()
-    best = fastrail.optimise(vehicle, line, n_jobs=1)
+    best = fastrail.optimise(vehicle, line, n_jobs=1, method="paper")
     target = best.sections[0].time_s
     r = fastrail.optimal_reference(vehicle, line, 0, target, refine=False)
     assert r.time_s <= target + 0.1
@@ -188,10 +190,10 @@ def test_optimise_against_the_dp_reference(vehicle):
 def test_sweep_compare_and_plot(tmp_path):
     line = short_line()
     fastrail.sweep(DIESEL_MAP, line, {"reserve": [0.05, 0.10], "vehicle.aux_power_w": [0.0, 40e3]},
-                   store=tmp_path / "s.h5", n_jobs=1, progress=False)
+                   store=tmp_path / "s.h5", n_jobs=1, progress=False, settings=PAPER)
     table = fastrail.read_sweep(tmp_path / "s.h5")
     assert len(table) == 4 and np.all(table["fuel_l"] > 0.0)
-    cmp = fastrail.compare(line, [TE_MAP, DIESEL_MAP], n_jobs=1)
+    cmp = fastrail.compare(line, [TE_MAP, DIESEL_MAP], n_jobs=1, method="paper")
     assert cmp.rows[0].energy_kwh > 0.0 and cmp.rows[0].fuel_l == 0.0
     assert cmp.rows[1].fuel_l > 0.0 and cmp.rows[1].grid_kwh == 0.0
     pytest.importorskip("matplotlib")
@@ -201,7 +203,7 @@ def test_sweep_compare_and_plot(tmp_path):
     from fastrail import plot
 
     for v in (TE_MAP, DIESEL_MAP):
-        plot.plot_journey(fastrail.time_optimal(v, line), out=tmp_path / f"{v.kind}.png")
+        plot.plot_journey(fastrail.time_optimal(v, line, method="paper"), out=tmp_path / f"{v.kind}.png")
         assert (tmp_path / f"{v.kind}.png").stat().st_size > 0
 
 
@@ -210,7 +212,7 @@ def test_toml_example_loads_as_built_in_python():
     assert isinstance(veh, fastrail.DieselTractiveEffortVehicle)
     assert veh.efficiency is None and isinstance(veh.efficiency_map, EfficiencyMap)
     assert veh.engine.power_w[0] == 0.0 and veh.cost_is_energy is False
-    j = fastrail.optimise(veh, short_line(), n_jobs=1)
+    j = fastrail.optimise(veh, short_line(), n_jobs=1, method="paper")
     assert j.fuel_l > 0.0
 
 

@@ -46,7 +46,7 @@ def _optimised(args, vehicle, track):
         from ..solve.inputs import SearchSettings
 
         alloc = allocate_time(vehicle, track, total_time_s=args.total_time, reserve=args.reserve, n_jobs=args.jobs,
-                              optimise_braking=args.optimise_braking, settings=SearchSettings(braking=args.braking, method=args.method))
+                              optimise_braking=args.optimise_braking, settings=SearchSettings().choose(args.braking, args.method))
         opt, uniform = alloc.optimal, alloc.uniform
     else:
         opt = optimise(vehicle, track, reserve=args.reserve, n_jobs=args.jobs, optimise_braking=args.optimise_braking,
@@ -149,11 +149,11 @@ def _cmd_compare(args):
     names = [n.strip() for n in args.vehicles.split(",") if n.strip()]
     t0 = time.perf_counter()
     cmp = compare(args.track, names, reserve=args.reserve, timing=args.timing, co2_diesel_kg_l=args.co2_diesel_kg_l,
-                  co2_grid_kg_kwh=args.co2_grid_kg_kwh, n_jobs=args.jobs)
+                  co2_grid_kg_kwh=args.co2_grid_kg_kwh, n_jobs=args.jobs, braking=args.braking, method=args.method)
     print(cmp.table())
     print(f"({time.perf_counter() - t0:.2f} s)")
     if args.json:
-        _write_json(args.json, {"track": cmp.track, "timing": cmp.timing, "reserve": cmp.reserve,
+        _write_json(args.json, {"track": cmp.track, "timing": cmp.timing, "reserve": cmp.reserve, "method": cmp.method,
                                 "co2_diesel_kg_l": cmp.co2_diesel_kg_l, "co2_grid_kg_kwh": cmp.co2_grid_kg_kwh,
                                 "rows": cmp.as_dicts()})
         print(f"comparison written to {args.json}")
@@ -166,8 +166,11 @@ def _cmd_sweep(args):
     spec = load_spec(args.spec)
     store = args.store or spec["store"] or "sweep.h5"
     backend = "dask" if (args.dask_scheduler or args.dask_local) else args.backend
+    from ..solve.inputs import SearchSettings
+
+    settings = SearchSettings().choose(args.braking, args.method or spec["method"])
     res = sweep(spec["vehicle"], spec["track"], spec["grid"], store=store, n_jobs=args.jobs, backend=backend,
-                resume=args.resume, reserve=spec["reserve"], optimise_braking=spec["optimise_braking"],
+                resume=args.resume, reserve=spec["reserve"], optimise_braking=spec["optimise_braking"], settings=settings,
                 progress=False if args.quiet else None, dask_scheduler=args.dask_scheduler,
                 dask_local=args.dask_local)
     print(f"{res.ran} cases run, {res.skipped} already in {res.store}, {len(res.failed)} failed, "
@@ -208,6 +211,17 @@ _step = _number_in(0.0, 1e9, lo_open=True)  # CSV sampling step [s or m]
 _reserve = _number_in(0.0, RESERVE_MAX)  # the API's own range (solve.inputs.check_reserve)
 
 
+def _method_arguments(parser):
+    parser.add_argument("--method", choices=("eco", "paper"), default=None,
+                        help="regime family: eco (default) -- coasts into every limit drop and ahead of steep "
+                             "descents, brakes along the real braking curves -- or the paper's (one cruise speed, "
+                             "coast, brake)")
+    parser.add_argument("--braking", choices=("paper", "curve"), default=None,
+                        help="braking of the paper's family: its constant deceleration (the default with --method "
+                             "paper; --braking paper alone is the paper's method) or braking curves from the real "
+                             "brake, resistance and gradient (eco always brakes along them)")
+
+
 def build_parser():
     from .. import __version__
 
@@ -238,12 +252,7 @@ def build_parser():
                    help="also print the energy-flow account of the fuel-optimised journey (fastrail.energy)")
     o.add_argument("--optimise-braking", action="store_true",
                    help="hybrid only: also search the braking-force factor q (the paper's Hybrid 2)")
-    o.add_argument("--braking", choices=("paper", "curve"), default="paper",
-                   help="braking method: the paper's constant deceleration (default) or braking curves from the "
-                        "real brake, resistance and gradient")
-    o.add_argument("--method", choices=("paper", "eco"), default="paper",
-                   help="regime family: the paper's (default) or eco -- the same, coasting into every limit drop "
-                        "instead of braking to it (always with braking curves)")
+    _method_arguments(o)
     o.set_defaults(func=_cmd_optimise)
     from ..studies.compare import CO2_DIESEL_KG_L, CO2_GRID_KG_KWH
 
@@ -262,6 +271,7 @@ def build_parser():
                    help=f"CO2 per kWh from the grid (default {CO2_GRID_KG_KWH:g}, German mix 2023, UBA)")
     c.add_argument("--jobs", type=_jobs, default=2, help="parallel workers (default 2)")
     c.add_argument("--json", help="write the comparison as JSON to this file")
+    _method_arguments(c)
     c.set_defaults(func=_cmd_compare)
     w = sub.add_parser("sweep", help="a sensitivity sweep from a spec file into a resumable HDF5 store",
                        description="Run every case of a sweep spec (TOML: vehicle, track, [grid]) into an HDF5 "
@@ -276,6 +286,7 @@ def build_parser():
     dask = w.add_mutually_exclusive_group()
     dask.add_argument("--dask-scheduler", metavar="ADDRESS", help="run on an existing Dask cluster")
     dask.add_argument("--dask-local", metavar="N", type=_jobs, help="start a local Dask cluster of N workers")
+    _method_arguments(w)
     w.set_defaults(func=_cmd_sweep)
     q = sub.add_parser("paper", help="the paper's tables reproduced on built-in data",
                        description="Reproduce the paper's Tables I and II on the built-in VT642 and Maintalbahn data.")

@@ -313,7 +313,8 @@ def _min_time_runs(vehicle, track, q, settings):
     soc0 = vehicle.battery.soc_start if hybrid else 0.5
     times, fuel = [], []
     for sec in track.sections:
-        psec, ms = packed_section(sec, veh_of, settings.plan, q), max_steps_for(sec)
+        # the eco family's minimum times are the curve method's (its fastest run, SearchSettings.timing)
+        psec, ms = packed_section(sec, veh_of, settings.timing, q), max_steps_for(sec)
         r = run(veh, psec, sec.length_m, 1.0, NO_COAST, q, 0.0, soc0, ms)
         st, t = r.status, r.time_s
         if st != OK:
@@ -328,7 +329,8 @@ def _min_time_runs(vehicle, track, q, settings):
 
 
 def allocate_time(vehicle, track, total_time_s=None, windows=None, reserve=0.10, n_jobs=2, settings=None,
-                  q=1.0, optimise_braking=False, running_times_s=None, soc_balance="subsection"):
+                  q=1.0, optimise_braking=False, running_times_s=None, soc_balance="subsection", braking=None,
+                  method=None):
     """Distribute a total running time over the subsections for minimum fuel (one time price).
 
     Parameters
@@ -348,7 +350,7 @@ def allocate_time(vehicle, track, total_time_s=None, windows=None, reserve=0.10,
     n_jobs : int
         Parallel threads.
     settings : SearchSettings, optional
-        Search tolerances.
+        Search tolerances and regime family.
     q : float
         Braking-force factor when it is not optimised [-].
     optimise_braking : bool
@@ -358,6 +360,9 @@ def allocate_time(vehicle, track, total_time_s=None, windows=None, reserve=0.10,
     soc_balance : str
         Hybrid only: ``"subsection"`` or ``"journey"`` for the uniform and the final journeys (the
         fuel-time samples always balance per subsection) -- see :func:`fastrail.optimise`.
+    braking, method : str, optional
+        Braking method and regime family (``SearchSettings.choose``; None: the settings', by default
+        the eco family).
 
     Returns
     -------
@@ -366,13 +371,13 @@ def allocate_time(vehicle, track, total_time_s=None, windows=None, reserve=0.10,
     vehicle, track = as_vehicle(vehicle), as_track(track)
     vehicle = with_strategy(vehicle, getattr(vehicle, "strategy", "constant"), soc_balance)
     n_jobs = check_n_jobs(n_jobs)
-    settings = as_settings(settings)
+    settings = as_settings(settings).choose(braking, method)
     reserve = check_reserve(reserve)
     q = val.number("q", q, 0.0, 1.0, lo_open=True)
     vehicle = validate_journey(vehicle, track)
     n = len(track.sections)
     windows = _check_windows(windows, n)
-    base = np.array(running_time_targets(vehicle, track, reserve, q, running_times_s))
+    base = np.array(running_time_targets(vehicle, track, reserve, q, running_times_s, settings))
     t_min, f0 = _min_time_runs(vehicle, track, q, settings)  # the vehicle's own minimum
     t_min_total = float(t_min.sum())
     if total_time_s is None:

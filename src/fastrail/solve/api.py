@@ -19,30 +19,14 @@ from ..kernels.codes import (
     SEARCH_TIME_JUMP,
 )
 from ..kernels.pack import max_steps_for, pack_limits, pack_vehicle
-from ..kernels.pack_braking import check_braking, packed_section
+from ..kernels.pack_braking import packed_section
 from ..kernels.search import solve_cruise_end
 from ..kernels.section import NO_COAST
-from .inputs import DEFAULT_SETTINGS, METHODS, check_reserve, allocation_name, as_settings, as_track, as_vehicle, check_climbable, check_n_jobs, check_p_va, check_x_q, on_line, section_label, validate_journey
+from .inputs import DEFAULT_SETTINGS, check_reserve, allocation_name, as_settings, as_track, as_vehicle, check_climbable, check_n_jobs, check_p_va, check_x_q, on_line, section_label, validate_journey
 from .allocation import allocate_time
 from .energy_management import with_strategy
 from .sections import battery_sections, section_result
 from .journey import journey_of, make_journey, optimised_sections, running_time_targets, uniform_targets
-
-
-def with_braking(settings, braking):
-    """``settings`` with the braking method ``braking`` ("paper" or "curve"; None keeps the settings')."""
-    if braking is None:
-        return settings
-    return dataclasses.replace(settings, braking=check_braking(braking))
-
-
-def with_method(settings, method):
-    """``settings`` with the regime family ``method`` ("paper" or "eco"; None keeps the settings')."""
-    if method is None:
-        return settings
-    if method not in METHODS:
-        raise FastrailError(f"method must be one of {', '.join(repr(m) for m in METHODS)}, got {method!r}")
-    return dataclasses.replace(settings, method=method)
 
 
 def evaluate_section(vehicle, track, index, p_va, target_time_s=None, x=0.0, q=1.0, settings=None, braking=None,
@@ -72,16 +56,18 @@ def evaluate_section(vehicle, track, index, p_va, target_time_s=None, x=0.0, q=1
     settings : SearchSettings, optional
         Tolerances of the bisection (default ``SearchSettings()``).
     braking : str, optional
-        Braking method, ``"paper"`` or ``"curve"`` (``SearchSettings.braking``); None: the settings'.
+        Braking method, ``"paper"`` or ``"curve"`` (``SearchSettings.braking``); None: the settings'
+        (``braking="paper"`` alone is the paper's family).
     method : str, optional
-        Regime family, ``"paper"`` or ``"eco"`` (``SearchSettings.method``); None: the settings'.
+        Regime family, ``"eco"`` or ``"paper"`` (``SearchSettings.method``); None: the settings' (default
+        ``"eco"``).
 
     Returns
     -------
     SectionResult
     """
     vehicle, track = as_vehicle(vehicle), as_track(track)
-    settings = with_method(with_braking(as_settings(settings), braking), method)
+    settings = as_settings(settings).choose(braking, method)
     n = len(track.sections)
     index = val.integer("index", index, 0, n - 1)
     p_va = check_p_va(p_va)
@@ -115,7 +101,7 @@ def evaluate_section(vehicle, track, index, p_va, target_time_s=None, x=0.0, q=1
     return section_result(vehicle, section, p_va, s_cr, q, target, simulations=sims, x=x, braking=settings.plan)
 
 
-def time_optimal(vehicle, track, q=1.0, braking="paper", method="paper"):
+def time_optimal(vehicle, track, q=1.0, braking=None, method=None):
     """Time-optimal journey: full traction, cruise at the limit, full braking, no coasting.
 
     A hybrid's time-optimal run is purely diesel-driven (M/G off), as in the paper.
@@ -128,12 +114,14 @@ def time_optimal(vehicle, track, q=1.0, braking="paper", method="paper"):
         The line, or a built-in name / TOML path for :func:`load_track`.
     q : float
         Braking-force factor in (0, 1]: F_b = q F_b,max [-].
-    braking : str
+    braking : str, optional
         Braking method: ``"paper"`` (constant deceleration q * brake_decel) or ``"curve"`` (braking
-        curves from the real brake, resistance and gradient; ``SearchSettings.braking``).
-    method : str
-        Regime family (``SearchSettings.method``): the fastest run of ``"eco"`` is the curve method's
-        (``braking`` is then "curve").
+        curves from the real brake, resistance and gradient; ``SearchSettings.braking``); None: the
+        method's.
+    method : str, optional
+        Regime family (``SearchSettings.method``, default ``"eco"``): the fastest run of ``"eco"`` is
+        the curve method's, of ``"paper"`` the paper's (with ``braking``); ``braking="paper"`` alone is
+        the paper's.
 
     Returns
     -------
@@ -141,9 +129,7 @@ def time_optimal(vehicle, track, q=1.0, braking="paper", method="paper"):
     """
     vehicle, track = as_vehicle(vehicle), as_track(track)
     q = val.number("q", q, 0.0, 1.0, lo_open=True)
-    braking = check_braking(braking)
-    if with_method(DEFAULT_SETTINGS, method).method == "eco":
-        braking = "curve"  # the eco family's fastest run: full power, the limits, the real braking curves
+    braking = DEFAULT_SETTINGS.choose(braking, method).timing  # eco: full power, the limits, the braking curves
     vehicle = validate_journey(vehicle, track)
     settings_d = {"q": q} if braking == "paper" else {"q": q, "braking": braking}
     if vehicle.runs_on_battery:
@@ -209,9 +195,11 @@ def optimise(vehicle, track, reserve=0.10, n_jobs=2, settings=None, q=1.0, optim
         to subsection and balanced at the journey's end; trajectories from the per-subsection
         optimisation).
     braking : str, optional
-        Braking method, ``"paper"`` or ``"curve"`` (``SearchSettings.braking``); None: the settings'.
+        Braking method, ``"paper"`` or ``"curve"`` (``SearchSettings.braking``); None: the settings'
+        (``braking="paper"`` alone is the paper's family).
     method : str, optional
-        Regime family, ``"paper"`` or ``"eco"`` (``SearchSettings.method``); None: the settings'.
+        Regime family, ``"eco"`` or ``"paper"`` (``SearchSettings.method``); None: the settings' (default
+        ``"eco"``).
 
     Returns
     -------
@@ -221,7 +209,7 @@ def optimise(vehicle, track, reserve=0.10, n_jobs=2, settings=None, q=1.0, optim
     vehicle = with_strategy(vehicle, strategy, soc_balance)
     reserve = check_reserve(reserve)
     n_jobs = check_n_jobs(n_jobs)
-    settings = with_method(with_braking(as_settings(settings), braking), method)
+    settings = as_settings(settings).choose(braking, method)
     q = val.number("q", q, 0.0, 1.0, lo_open=True)
     if not isinstance(optimise_braking, bool):
         raise FastrailError(f"optimise_braking must be True or False, got {optimise_braking!r}")

@@ -74,7 +74,7 @@ def _journey_soc(veh, plan, x, soc0):
     return socs
 
 
-def balance_journey(vehicle, items, rows, settings):
+def balance_journey(vehicle, items, rows, settings, plans=None):
     """One x for the whole journey with SOC(end of journey) = SOC(start), SOC carried.
 
     False position with the Illinois correction on [-1, 1] (the final SOC falls as x grows), as
@@ -91,10 +91,14 @@ def balance_journey(vehicle, items, rows, settings):
         The per-subsection optimisation rows of ``optimise`` (``fastrail.optimise.SectionPlan``).
     settings : SearchSettings
         ``soc_tol`` and ``max_iter`` are used.
+    plans : list of str, optional
+        What each row was searched with (``SearchSettings.for_plan``; ``solve.journey.eco_fallback``
+        chooses per subsection); default: ``settings.plan`` everywhere.
     """
     veh = pack_vehicle(vehicle)
-    plan = [(sec, packed_section(sec, vehicle, settings.plan, row.q), row.p_va, row.s_cr_m, row.q)
-            for (sec, _), row in zip(items, rows)]
+    plans = plans or [settings.plan] * len(rows)
+    plan = [(sec, packed_section(sec, vehicle, kind, row.q), row.p_va, row.s_cr_m, row.q)
+            for (sec, _), row, kind in zip(items, rows, plans)]
     soc0 = vehicle.battery.soc_start
     tol = settings.soc_tol
     n = len(plan)

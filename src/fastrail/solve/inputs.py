@@ -2,7 +2,7 @@
 settings, worker counts, reserves, the planner's factors, climbability of every subsection."""
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -40,22 +40,25 @@ class SearchSettings:
         Width of the final golden-section bracket on q (Hybrid 2) [-].
     soc_tol : float
         The search on x stops when |SOC_end - SOC_start| <= this [-].
-    braking : str
+    braking : str, optional
         Braking method of the planner: ``"paper"`` -- one constant deceleration q * brake_decel
         (the paper's; its results bit for bit) -- or ``"curve"`` -- braking curves integrated from
         the real brake (force and power caps, q), resistance and gradient (``fastrail.kernels.braking``).
-    method : str
-        Regime family: ``"paper"`` -- one cruise speed, coast from s_cr, brake (the paper's; with
-        ``braking`` as given) -- or ``"eco"`` -- the same, but where the run meets a limit drop's
-        coasting curve it coasts along it into the drop instead of cruising on and braking
-        (``fastrail.kernels.coasting``), and it never brakes to hold a speed below the limit: where
-        holding would need the brake (a descent steeper than the coasting equilibrium) or the train
-        runs above the hold speed, it rolls freely, braking only at the limit, until it is back at the
-        hold speed on track that slows it; ahead of a steep descent it coasts along the curve that reaches
-        the descent's foot at the limit (``coast_descents``). It always brakes along the real braking
-        curves (``braking`` is then ignored) and its minimum running times are the curve method's.
-        ``optimise`` takes per subsection the cheapest of the eco family, the eco family without coasting
-        ahead of descents (where the subsection has one) and the paper's family on the braking curves.
+        None (default): the method's -- ``"curve"`` for ``"eco"``, ``"paper"`` for ``"paper"``.
+    method : str, optional
+        Regime family: ``"eco"`` (the default) or ``"paper"`` -- one cruise speed, coast from s_cr,
+        brake (the paper's; with ``braking`` as given). ``"eco"`` is the paper's, but where the run
+        meets a limit drop's coasting curve it coasts along it into the drop instead of cruising on and
+        braking (``fastrail.kernels.coasting``), and it never brakes to hold a speed below the limit:
+        where holding would need the brake (a descent steeper than the coasting equilibrium) or the
+        train runs above the hold speed, it rolls freely, braking only at the limit, until it is back
+        at the hold speed on track that slows it; ahead of a steep descent it coasts along the curve
+        that reaches the descent's foot at the limit (``coast_descents``). It always brakes along the
+        real braking curves and its minimum running times are the curve method's. ``optimise`` takes
+        per subsection the cheapest of the eco family, the eco family without coasting ahead of
+        descents (where the subsection has one), the paper's family on the braking curves and, for a
+        vehicle that recuperates, the paper's family with its own braking. None: ``"paper"`` if
+        ``braking="paper"`` (the eco family never brakes at a constant deceleration), else ``"eco"``.
     coast_descents : bool
         The eco family coasts ahead of every steep descent (True) or only into limit drops (False).
     """
@@ -67,8 +70,8 @@ class SearchSettings:
     p_floor: float = 0.05
     q_tol: float = 1e-3
     soc_tol: float = 1e-5
-    braking: str = "paper"
-    method: str = "paper"
+    braking: str = None
+    method: str = None
     coast_descents: bool = True
 
     def __post_init__(self):
@@ -79,12 +82,19 @@ class SearchSettings:
         val.number("settings.s_cr_tol_m", self.s_cr_tol_m, 1e-12, 100.0)
         val.integer("settings.max_iter", self.max_iter, 5, 10_000)
         val.number("settings.p_floor", self.p_floor, 0.001, 0.9)
-        check_braking(self.braking)
-        if not isinstance(self.coast_descents, (bool, np.bool_)):
-            raise FastrailError(f"settings.coast_descents must be true or false, got {self.coast_descents!r}")
+        if self.method is None:
+            object.__setattr__(self, "method", "paper" if self.braking == "paper" else "eco")
         if self.method not in METHODS:
             raise FastrailError(f"settings.method must be one of {', '.join(repr(m) for m in METHODS)}, "
                                 f"got {self.method!r}")
+        if self.braking is None:
+            object.__setattr__(self, "braking", "curve" if self.method == "eco" else "paper")
+        check_braking(self.braking)
+        if self.method == "eco" and self.braking != "curve":
+            raise FastrailError(f"settings.braking = {self.braking!r} is the paper method's: the eco family brakes "
+                                "along the braking curves (give method='paper', or braking='curve' or None)")
+        if not isinstance(self.coast_descents, (bool, np.bool_)):
+            raise FastrailError(f"settings.coast_descents must be true or false, got {self.coast_descents!r}")
 
     @property
     def plan(self):
@@ -99,6 +109,43 @@ class SearchSettings:
         (full power, the limits, the real braking curves)."""
         return "curve" if self.method == "eco" else self.braking
 
+    def for_plan(self, plan):
+        """These settings with the planner ``plan``, the tolerances kept.
+
+        Parameters
+        ----------
+        plan : str
+            A ``plan`` value: ``"eco"``, ``"eco-drops"``, ``"curve"`` (the paper's family on the braking
+            curves) or ``"paper"``.
+        """
+        if plan in ("eco", "eco-drops"):
+            return replace(self, method="eco", braking="curve", coast_descents=plan == "eco")
+        return replace(self, method="paper", braking=check_braking(plan))
+
+    def choose(self, braking=None, method=None):
+        """These settings with the braking method and regime family of an API call.
+
+        Parameters
+        ----------
+        braking : str, optional
+            ``"paper"`` or ``"curve"``; None keeps the settings' (with ``method`` given: that family's
+            own). ``braking="paper"`` alone is the paper's family (the eco family never brakes at a
+            constant deceleration).
+        method : str, optional
+            ``"eco"`` or ``"paper"``; None keeps the settings'.
+        """
+        if braking is None and method is None:
+            return self
+        if method is not None and method not in METHODS:
+            raise FastrailError(f"method must be one of {', '.join(repr(m) for m in METHODS)}, got {method!r}")
+        if braking is not None:
+            check_braking(braking)
+        if method is None:
+            method = "paper" if braking == "paper" else self.method
+        return replace(self, method=method, braking=braking)
+
+
+PAPER_SETTINGS = SearchSettings(method="paper")  # the paper's method, bit for bit (Tables I and II)
 DEFAULT_SETTINGS = SearchSettings()
 
 def as_vehicle(vehicle):

@@ -202,31 +202,39 @@ def uniform_targets(vehicle, track, total_time_s, q=1.0, settings=None):
 
 def eco_fallback(vehicle, track, targets, n_jobs, q, braking, settings, rows):
     """Per subsection, the cheapest of the eco family, the eco family without coasting ahead of descents
-    (``"eco-drops"``, where the subsection has a steep descent) and the paper's family on the same real
-    braking curves (``braking="curve"``).
+    (``"eco-drops"``, where the subsection has a steep descent), the paper's family on the same real
+    braking curves (``"curve"``) and, for a vehicle that recuperates, the paper's family with its own
+    constant deceleration (``"paper"``).
 
     The eco family coasts into every limit drop, so its fastest run is slower than the minimum time:
     a time it cannot meet (or whose time jumps) runs the curve method's paper family; where that is
-    cheaper (a tight time: the optimum coasts and then brakes into the drop) it is taken too.
-    Returns (rows, section kinds); costs two searches per subsection, three on one with a steep descent.
+    cheaper (a tight time: the optimum coasts and then brakes into the drop) it is taken too. The
+    braking curves brake with the full force, but a vehicle that recuperates takes back more of a
+    gentler braking (the hybrid's M/G is power-capped): on the built-in line Hybrid 1 on the curves
+    alone costs 0.5 % more than the paper's method.
+    Returns (rows, plans: a ``SearchSettings.for_plan`` value per subsection); costs two searches per
+    subsection, one more on one with a steep descent and one more for a vehicle that recuperates.
     """
     kinds = [settings.plan] * len(rows)
     rows = list(rows)
+    everywhere = range(len(rows))
     alternatives = []
     if settings.coast_descents:
         # coasting ahead of a descent reaches its foot at the limit: at a tight time the optimum coasts less
         # far, and not at all is then the better of the two (measured on a dip at 5 %: 9.8 % against 6.5 %
         # above the DP); only where the subsection has a steep descent (elsewhere the two are one family)
         planner = vehicle.planning_vehicle()
-        steep = [i for i, sec in enumerate(track.sections) if has_descent_feet(sec, planner)]
-        alternatives.append(("eco-drops", dataclasses.replace(settings, coast_descents=False), steep))
-    alternatives.append(("curve", dataclasses.replace(settings, method="paper", braking="curve"), range(len(rows))))
-    for kind, alt_settings, where in alternatives:
+        alternatives.append(("eco-drops", [i for i, sec in enumerate(track.sections) if has_descent_feet(sec, planner)]))
+    alternatives.append(("curve", everywhere))
+    if vehicle.can_optimise_braking:
+        alternatives.append(("paper", everywhere))
+    for kind, where in alternatives:
         where = list(where)
         if not where:
             continue
         items = [(track.sections[i], targets[i]) for i in where]
-        alt = run_parallel(optimise_items, items, n_jobs, vehicle.planning_vehicle(), q, braking, alt_settings)
+        alt = run_parallel(optimise_items, items, n_jobs, vehicle.planning_vehicle(), q, braking,
+                           settings.for_plan(kind))
         for i, other in zip(where, alt):
             row = rows[i]
             if row.status == SEARCH_OK:
@@ -245,15 +253,15 @@ def optimised_sections(vehicle, track, targets, n_jobs, q, braking, settings, so
     if rows is None:
         rows = search_rows(vehicle, track, targets, n_jobs, q, braking, settings)
     kinds = [settings.plan] * len(rows)
-    if settings.method == "eco" and not vehicle.runs_on_battery:
+    if settings.method == "eco":
         rows, kinds = eco_fallback(vehicle, track, targets, n_jobs, q, braking, settings, rows)
     items = list(zip(track.sections, targets))
-    journey = balance_journey(vehicle, items, rows, settings) if soc_balance == "journey" else None
+    journey = balance_journey(vehicle, items, rows, settings, kinds) if soc_balance == "journey" else None
     hybrid = vehicle.hybrid_active
     carried = None
     if hybrid and soc_balance == "subsection" and any(r.status == SEARCH_SOC_LOW for r in rows):
         carried = carry_deficits(vehicle.planning_vehicle(), list(track.sections), list(targets), rows, q, braking,
-                                 settings)
+                                 settings, kinds)
         rows = carried.rows
         journey = {"soc_deficits": carried.deficits}
     plans = []
@@ -280,7 +288,7 @@ def optimised_sections(vehicle, track, targets, n_jobs, q, braking, settings, so
             x = 0.0  # Hybrid 2's search balances a battery that is not there (its x is a placeholder)
         plans.append((sec, p, s_cr, q_opt, target, sims, x, soc0, kinds[i]))
     if vehicle.runs_on_battery:
-        sections, dwell_j = battery_sections(vehicle, [plan[:6] for plan in plans], settings.plan)
+        sections, dwell_j = battery_sections(vehicle, [plan[:6] for plan in plans], kinds)
         return sections, {"dwell_energy_j": dwell_j}, rows
     sections = [section_result(vehicle, sec, p, s_cr, q_opt, target, simulations=sims, x=x, soc0=soc0,
                                braking=kind)

@@ -123,7 +123,8 @@ def battery_sections(vehicle, rows, braking="paper"):
     (section, p_va, s_cr, q, target, simulations): the SOC carried from run to run and through the dwell (the auxiliaries
     draw on the battery while standing), reset to ``battery.soc_start`` at each terminus (charged
     there: the start of the forth and of the back journey). InfeasibleError where the SOC reaches
-    its floor, naming the subsection and the position."""
+    its floor, naming the subsection and the position. ``braking``: the section kind of every run, or
+    one per row (``solve.journey.eco_fallback`` chooses per subsection)."""
     from ..kernels.powertrain import battery_current
 
     bat = vehicle.battery
@@ -132,11 +133,12 @@ def battery_sections(vehicle, rows, braking="paper"):
     sections = []
     dwell_j = 0.0
     prev_dir = None
-    for sec, p, s_cr, q, target, sims in rows:
+    kinds = [braking] * len(rows) if isinstance(braking, str) else list(braking)
+    for (sec, p, s_cr, q, target, sims), kind in zip(rows, kinds):
         if sec.direction != prev_dir:
             soc = bat.soc_start  # charged at the terminus
         prev_dir = sec.direction
-        res = section_result(vehicle, sec, p, s_cr, q, target, simulations=sims, soc0=soc, braking=braking)
+        res = section_result(vehicle, sec, p, s_cr, q, target, simulations=sims, soc0=soc, braking=kind)
         tr = res.trajectory
         low = np.nonzero(np.append(tr.soc, res.soc_end) < bat.soc_min - 1e-12)[0]
         if low.size:
@@ -229,7 +231,7 @@ class Carried(NamedTuple):
     deficits: list  # (subsection index, SOC at its start, SOC at its end) where it could not balance
 
 
-def carry_deficits(vehicle, sections, targets, rows, q, braking, settings):
+def carry_deficits(vehicle, sections, targets, rows, q, braking, settings, plans=None):
     """The rule for a hybrid whose battery cannot be balanced on a subsection (``soc_balance=
     "subsection"``; a long climb, where even the most charging, x = -1, ends below the start).
 
@@ -243,12 +245,14 @@ def carry_deficits(vehicle, sections, targets, rows, q, braking, settings):
     start = vehicle.battery.soc_start
     soc = start
     out, soc_starts, deficits = [], [], []
-    for sec, target, row in zip(sections, targets, rows):
+    plans = plans or [settings.plan] * len(rows)
+    for sec, target, row, plan in zip(sections, targets, rows, plans):
         if soc != start:
-            row = optimise_chunk(vehicle, [sec], [target], q, braking, settings, soc0=soc, soc_goal=start)[0]
+            row = optimise_chunk(vehicle, [sec], [target], q, braking, settings.for_plan(plan), soc0=soc,
+                                 soc_goal=start)[0]
         soc_starts.append(soc)
         if row.status == SEARCH_SOC_LOW:
-            r = run(veh, packed_section(sec, vehicle, settings.plan, row.q), sec.length_m, row.p_va, row.s_cr_m,
+            r = run(veh, packed_section(sec, vehicle, plan, row.q), sec.length_m, row.p_va, row.s_cr_m,
                     row.q, -1.0, soc, max_steps_for(sec))
             deficits.append((sec.index, soc, float(r.soc_end)))
             row = row._replace(status=SEARCH_OK, x=-1.0, cost=float(r.cost))

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 from .. import validation as val
 from ..errors import FastrailError
-from ..solve.inputs import check_reserve, as_track, as_vehicle
+from ..solve.inputs import as_settings, check_reserve, as_track, as_vehicle
 from ..solve.api import optimise
 from ..solve.journey import running_time_targets
 from .first_run import FirstRun
@@ -81,6 +81,8 @@ class Comparison:
         CO2 per litre of diesel [kg/l].
     co2_grid_kg_kwh : float
         CO2 per kWh from the grid [kg/kWh].
+    method : str
+        Regime family of the optimisations (``SearchSettings.method``).
     """
 
     track: str
@@ -89,13 +91,14 @@ class Comparison:
     reserve: float
     co2_diesel_kg_l: float
     co2_grid_kg_kwh: float
+    method: str = "eco"
 
     def table(self):
         """The comparison as printable text."""
         basis = (f"running times: {self.rows[0].vehicle}'s time-optimal + {100 * self.reserve:g} % for every vehicle"
                  if self.timing == "first" else
                  f"running times: each vehicle's own time-optimal + {100 * self.reserve:g} %")
-        out = [f"track {self.track}; fuel-optimised journeys (hybrid: Hybrid 1); {basis}",
+        out = [f"track {self.track}; fuel-optimised journeys ({self.method} regime family; hybrid: Hybrid 1); {basis}",
                f"CO2: diesel {self.co2_diesel_kg_l:g} kg/l, grid {self.co2_grid_kg_kwh:g} kg/kWh",
                f"{'vehicle':<16}{'kind':<18}{'fuel [l]':>10}{'energy [kWh]':>14}{'grid [kWh]':>12}{'time [s]':>10}"
                f"{'CO2 [kg]':>10}"]
@@ -125,12 +128,12 @@ def _row(vehicle, journey, co2_diesel, co2_grid):
                          co2_kg=float(fuel_l * co2_diesel + grid * co2_grid))
 
 
-def _optimised(vehicle, track, reserve, n_jobs, times):
-    return optimise(vehicle, track, reserve=reserve, n_jobs=n_jobs, running_times_s=times)
+def _optimised(vehicle, track, reserve, n_jobs, times, settings):
+    return optimise(vehicle, track, reserve=reserve, n_jobs=n_jobs, running_times_s=times, settings=settings)
 
 
 def compare(track, vehicles, reserve=0.10, timing="first", co2_diesel_kg_l=CO2_DIESEL_KG_L,
-            co2_grid_kg_kwh=CO2_GRID_KG_KWH, n_jobs=2):
+            co2_grid_kg_kwh=CO2_GRID_KG_KWH, n_jobs=2, settings=None, braking=None, method=None):
     """Fuel-optimised journey of every vehicle on ``track``, with fuel, energy, time and CO2.
 
     Parameters
@@ -149,6 +152,10 @@ def compare(track, vehicles, reserve=0.10, timing="first", co2_diesel_kg_l=CO2_D
         CO2 per kWh drawn from the grid [kg/kWh] (default: German mix 2023, UBA).
     n_jobs : int
         Parallel threads of each optimisation.
+    settings : SearchSettings, optional
+        Tolerances and regime family of the searches (default ``SearchSettings()``: the eco family).
+    braking, method : str, optional
+        The braking method and regime family (``SearchSettings.choose``; None: the settings').
 
     Returns
     -------
@@ -168,8 +175,9 @@ def compare(track, vehicles, reserve=0.10, timing="first", co2_diesel_kg_l=CO2_D
     first = FirstRun(n_jobs)
     if timing == "first":
         first.compile_step_loops(vehicles, track, here=[vehicles[0].timing_vehicle()])
-    times = running_time_targets(vehicles[0], track, reserve) if timing == "first" else None
-    journeys = first.map_vehicles(_optimised, vehicles, track, reserve, n_jobs, times)
+    settings = as_settings(settings).choose(braking, method)
+    times = running_time_targets(vehicles[0], track, reserve, settings=settings) if timing == "first" else None
+    journeys = first.map_vehicles(_optimised, vehicles, track, reserve, n_jobs, times, settings)
     rows = [_row(veh, journey, co2_d, co2_g) for veh, journey in zip(vehicles, journeys)]
     return Comparison(track=track.name, rows=tuple(rows), timing=timing, reserve=reserve, co2_diesel_kg_l=co2_d,
-                      co2_grid_kg_kwh=co2_g)
+                      co2_grid_kg_kwh=co2_g, method=settings.method)

@@ -7,6 +7,8 @@ the halves compile at once in two processes (``studies.first_run``).
 
 from dataclasses import dataclass
 
+from ..solve.inputs import PAPER_SETTINGS as PAPER, SearchSettings
+
 REFINED_SUBSECTIONS = (1, 8)  # short ones: the refined grid costs ~16x the default
 RESERVE = 0.10  # the paper's running-time reserve
 
@@ -16,7 +18,8 @@ class PaperRuns:
     """Every journey, allocation and reference that ``fastrail paper`` prints."""
 
     fastest: object  # the diesel's time-optimal Journey
-    optimised: object  # the diesel's fuel-optimised Journey (paper method, +10 %)
+    optimised: object  # the diesel's fuel-optimised Journey (paper method, +10 %; every run here is the
+    # paper's method, SearchSettings(method="paper"), but the eco row of ``beyond``)
     hybrid_fastest: object
     hybrid_1: object
     hybrid_2: object
@@ -31,15 +34,26 @@ def _inputs():
     return load_vehicle("vt642"), load_vehicle("vt642-hybrid"), load_track("maintalbahn")
 
 
+def beyond_eco(vehicle, track, paper_journey, jobs):
+    """The eco regime family (``SearchSettings.method="eco"``, the default of ``optimise``) on the paper
+    journey's running times: the same timetable, driven by the family that coasts into limit drops and
+    ahead of steep descents (per subsection the cheapest of it and the paper's family)."""
+    from ..solve.api import optimise
+
+    times = [s.target_time_s for s in paper_journey.sections]
+    return optimise(vehicle, track, running_times_s=times, n_jobs=jobs, settings=SearchSettings(method="eco"))
+
+
 def diesel_half(jobs, reference):
     """The diesel's runs: Table I, its optimal time allocation and (``reference``) the DP reference."""
     from ..solve.allocation import allocate_time
     from ..solve.api import optimise, time_optimal
 
     vehicle, _, track = _inputs()
-    out = {"fastest": time_optimal(vehicle, track),
-           "optimised": optimise(vehicle, track, reserve=RESERVE, n_jobs=jobs)}
-    out["allocation"] = allocate_time(vehicle, track, reserve=RESERVE, n_jobs=jobs)
+    out = {"fastest": time_optimal(vehicle, track, method="paper"),
+           "optimised": optimise(vehicle, track, reserve=RESERVE, n_jobs=jobs, settings=PAPER)}
+    out["allocation"] = allocate_time(vehicle, track, reserve=RESERVE, n_jobs=jobs, settings=PAPER)
+    out["eco"] = beyond_eco(vehicle, track, out["optimised"], jobs)
     if reference:
         from .optimal_reference import optimality_gaps
 
@@ -61,16 +75,16 @@ def hybrid_half(jobs, own_step_loop_first=False):
 
     _, hybrid, track = _inputs()
     if own_step_loop_first:
-        evaluate_section(hybrid, track, 0, 1.0)
-    out = {"fastest": time_optimal(hybrid, track),
-           "hybrid_1": optimise(hybrid, track, reserve=RESERVE, n_jobs=jobs),
-           "hybrid_2": optimise(hybrid, track, reserve=RESERVE, n_jobs=jobs, optimise_braking=True),
-           "allocation": allocate_time(hybrid, track, reserve=RESERVE, n_jobs=jobs)}
+        evaluate_section(hybrid, track, 0, 1.0, method="paper")
+    out = {"fastest": time_optimal(hybrid, track, method="paper"),
+           "hybrid_1": optimise(hybrid, track, reserve=RESERVE, n_jobs=jobs, settings=PAPER),
+           "hybrid_2": optimise(hybrid, track, reserve=RESERVE, n_jobs=jobs, optimise_braking=True, settings=PAPER),
+           "allocation": allocate_time(hybrid, track, reserve=RESERVE, n_jobs=jobs, settings=PAPER)}
     for balance in ("subsection", "journey"):
         out[f"ecms_{balance}"] = optimise(hybrid, track, reserve=RESERVE, n_jobs=jobs, strategy="ecms",
-                                          soc_balance=balance)
+                                          soc_balance=balance, settings=PAPER)
         out[f"ecms_alloc_{balance}"] = allocate_time(hybrid.replace(strategy="ecms"), track, reserve=RESERVE,
-                                                     n_jobs=jobs, soc_balance=balance)
+                                                     n_jobs=jobs, soc_balance=balance, settings=PAPER)
     return out
 
 
@@ -84,7 +98,8 @@ def _assemble(d, h):
     vehicle, _, _ = _inputs()
     opt, hyb1 = d["optimised"], h["hybrid_1"]
     price_ml_s = 1000 * d["allocation"].price_kg_s / vehicle.fuel_density_kg_l
-    beyond = [("diesel, optimal time allocation", d["allocation"].optimal, opt, f"time price {price_ml_s:.1f} ml/s"),
+    beyond = [("diesel, eco regime family", d["eco"], opt, "coasts into limit drops and ahead of descents"),
+              ("diesel, optimal time allocation", d["allocation"].optimal, opt, f"time price {price_ml_s:.1f} ml/s"),
               ("hybrid-1, optimal time allocation", h["allocation"].optimal, hyb1, "")]
     for balance in ("subsection", "journey"):
         j = h[f"ecms_{balance}"]

@@ -26,12 +26,12 @@ import numpy as np
 from .. import validation as val
 from ..errors import FastrailError, InfeasibleError, SimulationError
 from ..io.sweep_store import Store, plain, read_sweep
-from ..solve.inputs import SearchSettings, as_track, as_vehicle, check_reserve
+from ..solve.inputs import METHODS, SearchSettings, as_track, as_vehicle, check_reserve
 from ..solve.journey import eco_fallback, reachable_targets, running_time_targets
 from ..solve.sections import fastest_rows, idle_fuel_rate_kg_s, optimise_chunk
 from ..vehicles.hybrid import HybridVehicle
 
-SETTINGS_PATHS = ("reserve", "optimise_braking")
+SETTINGS_PATHS = ("reserve", "optimise_braking", "method")
 TRACK_PATHS = ("track.dwell_s", "track.speed_limit_factor")
 
 
@@ -123,11 +123,14 @@ def expand_cases(grid):
     raise FastrailError(f"grid must be a dict of path -> list or a list of cases, got {type(grid).__name__}")
 
 
-def build_case(vehicle, track, case, base_settings):
-    """(vehicle, track, reserve, optimise_braking) of one case; validates every value."""
+def build_case(vehicle, track, case, base_settings, settings=None):
+    """(vehicle, track, reserve, optimise_braking, settings) of one case; validates every value.
+
+    ``settings`` (default ``SearchSettings()``) with the case's regime family (path ``method``)."""
     _, resolve = valid_paths(vehicle)
     reserve = base_settings["reserve"]
     braking = base_settings["optimise_braking"]
+    settings = settings or SearchSettings()
     for path, value in case.items():
         if path == "reserve":
             reserve = check_reserve(value)
@@ -135,6 +138,8 @@ def build_case(vehicle, track, case, base_settings):
             if not isinstance(value, (bool, np.bool_)):
                 raise FastrailError(f"optimise_braking must be true or false, got {value!r}")
             braking = bool(value)
+        elif path == "method":
+            settings = settings.choose(method=method_name(value))
         elif path in TRACK_PATHS:
             track = _apply_track(track, path, val.number(path, value))
         else:
@@ -142,7 +147,26 @@ def build_case(vehicle, track, case, base_settings):
     if braking and not vehicle.can_optimise_braking:
         raise FastrailError("optimise_braking needs a hybrid vehicle with its M/G enabled or an electric vehicle "
                             "with regenerative braking")
-    return vehicle, track, reserve, braking
+    return vehicle, track, reserve, braking, settings
+
+
+def method_name(value):
+    """A ``method`` path value: a name of ``METHODS``, or its code in the store (its index there)."""
+    if isinstance(value, str) and value in METHODS:
+        return value
+    if isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_)):
+        if float(value) in range(len(METHODS)):
+            return METHODS[int(value)]
+    raise FastrailError(f"method must be one of {', '.join(map(repr, METHODS))} (or their codes in the store, "
+                        f"0 to {len(METHODS) - 1}), got {value!r}")
+
+
+def parameter_value(path, value):
+    """A case's value of ``path`` as the store's float: a ``method`` as its index in ``METHODS``
+    (0 = paper, 1 = eco), a flag as 0 or 1."""
+    if path == "method":
+        return float(METHODS.index(method_name(value)))
+    return float(plain(value))
 
 
 def _check_paths(vehicle, cases):
@@ -227,8 +251,8 @@ def _run_batch(vehicle, track, batch, base, settings):
     out = []
     for cid, case in batch:
         try:
-            v, t, reserve, braking = build_case(vehicle, track, case, base)
-            out.append((cid, journey_summary(v, t, reserve, braking, settings), None))
+            v, t, reserve, braking, case_settings = build_case(vehicle, track, case, base, settings)
+            out.append((cid, journey_summary(v, t, reserve, braking, case_settings), None))
         except (FastrailError, SimulationError) as exc:
             out.append((cid, None, str(exc)))
     return out
@@ -297,7 +321,8 @@ def sweep(vehicle, track, grid, store="sweep.h5", n_jobs=2, backend="threads", r
         The base vehicle and line.
     grid : dict or list
         Parameter path -> list of values (cartesian product), or a list of explicit cases. Paths:
-        ``reserve``, ``optimise_braking``, ``track.dwell_s``, ``track.speed_limit_factor`` and any
+        ``reserve``, ``optimise_braking``, ``method`` (``"eco"`` or ``"paper"``; stored as its index in
+        ``solve.inputs.METHODS``: 0 = paper, 1 = eco), ``track.dwell_s``, ``track.speed_limit_factor`` and any
         numeric vehicle field, e.g. ``vehicle.mass_kg``, ``vehicle.engine.aux_const_w`` (or its
         unique short form ``vehicle.aux_const_w``), ``vehicle.battery.capacity_wh``.
     store : str
@@ -313,7 +338,8 @@ def sweep(vehicle, track, grid, store="sweep.h5", n_jobs=2, backend="threads", r
     reserve, optimise_braking : float, bool
         Defaults for cases whose paths do not set them (reserve as a fraction [-]).
     settings : SearchSettings, optional
-        Tolerances of the searches (default ``SearchSettings()``).
+        Tolerances and regime family of the searches (default ``SearchSettings()``: the eco family;
+        ``SearchSettings(method="paper")`` for the paper's).
     batch_size : int, optional
         Cases per worker task (default: chosen from the case and worker counts).
     progress : bool or None
@@ -331,7 +357,7 @@ def sweep(vehicle, track, grid, store="sweep.h5", n_jobs=2, backend="threads", r
     # every value validated before any work starts; an error names its case
     for i, case in enumerate(cases):
         try:
-            build_case(vehicle, track, case, base)
+            build_case(vehicle, track, case, base, settings)
         except FastrailError as exc:
             raise FastrailError(f"case {i} {case}: {exc}") from None
     if backend not in BACKENDS:
@@ -363,7 +389,7 @@ def _run(vehicle, track, cases, base, settings, store, spec_text, spec_hash, n_j
 
         if backend == "dask":
             client, cluster = _dask_client(dask_scheduler, dask_local)
-        params = {i: [float(plain(c[p])) for p in cases[0]] for i, c in todo}
+        params = {i: [parameter_value(p, c[p]) for p in cases[0]] for i, c in todo}
         ctx = parallel_config(backend={"threads": "threading"}.get(backend, backend))
         with ctx:
             runner = Parallel(n_jobs=n_jobs, return_as="generator_unordered")
@@ -427,11 +453,13 @@ def _dask_client(address, n_local):
 
 
 def load_spec(path):
-    """A sweep spec TOML: top-level vehicle, track, optional reserve / optimise_braking, [grid]."""
+    """A sweep spec TOML: top-level vehicle, track, optional reserve / optimise_braking / method ("eco", the
+    default, or "paper"), [grid]."""
     from ..io.toml import load_toml
 
     doc = load_toml(path)
-    val.known_keys(str(path), doc, {"vehicle", "track", "reserve", "optimise_braking", "grid", "store", "description"})
+    val.known_keys(str(path), doc, {"vehicle", "track", "reserve", "optimise_braking", "method", "grid", "store",
+                                    "description"})
     for key in ("vehicle", "track", "grid"):
         if key not in doc:
             raise FastrailError(f"{path}: {key} is missing")
@@ -444,6 +472,7 @@ def load_spec(path):
 
     return {"vehicle": resolve(doc["vehicle"]), "track": resolve(doc["track"]),
             "reserve": doc.get("reserve", 0.10), "optimise_braking": doc.get("optimise_braking", False),
-            "grid": doc["grid"], "store": doc.get("store")}
+            "grid": doc["grid"], "store": doc.get("store"),
+            "method": None if doc.get("method") is None else method_name(doc["method"])}
 
 
