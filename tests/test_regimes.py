@@ -256,6 +256,25 @@ def test_without_limit_drops_eco_is_the_curve_method(name):
         assert (a.p_va, a.s_cr_m, a.time_s, a.energy_j) == (b.p_va, b.s_cr_m, b.time_s, b.energy_j)
 
 
+def test_the_eco_family_is_searched_once_where_it_is_the_curve_method():
+    """``eco_fallback`` skips the curve method's search where the eco family's run is that method's (no
+    drop, nothing steeper than the resistance at rest); the other sections keep it."""
+    from fastrail.kernels.pack_braking import eco_is_curve
+    from fastrail.solve.sections import search_rows
+
+    vehicle = VEHICLES["simple"]
+    mild = fastrail.Track(stations_m=[0.0, 6000.0], speed_limits=[(0, 6000, 100 * KMH)],
+                          gradients=[(1000, 5000, -0.0005)], return_journey=False)
+    assert vehicle.davis_a_n / (vehicle.mass_kg * 9.81) > 0.0005  # below the resistance at rest
+    assert eco_is_curve(LEVEL.sections[0], vehicle) and eco_is_curve(mild.sections[0], vehicle)
+    for line in (DROP, DESCENT, HUMP, DIP, GRADED):
+        assert not eco_is_curve(line.sections[0], vehicle)
+    for line in (LEVEL, mild):
+        t = 1.1 * fastrail.time_optimal(vehicle, line).sections[0].time_s
+        assert search_rows(vehicle, line, [t], 1, 1.0, False, fastrail.SearchSettings()) == search_rows(
+            vehicle, line, [t], 1, 1.0, False, fastrail.SearchSettings(method="paper", braking="curve"))
+
+
 def test_time_continuous_in_p_va_across_the_coasting_entry():
     """The entry onto the coasting curve cuts the step exactly: time and energy change smoothly with p_va."""
     vehicle = VEHICLES["simple"]

@@ -121,6 +121,19 @@ def has_descent_feet(section, vehicle):
                              body.res_const_n, body.res_linear_n_s_m, body.res_quad_n_s2_m2, body.speed_max_m_s))
 
 
+def eco_is_curve(section, vehicle):
+    """Whether the eco family's run on ``section`` is the paper's family's on the braking curves, for every
+    p_va and s_cr: no target but the stop (so no coasting curve), a start from rest, and no gradient piece
+    whose downhill force exceeds the running resistance at rest (so coasting never speeds the train up,
+    and the eco family never rolls freely). ``solve.journey.eco_fallback`` then searches it once."""
+    body = pack_vehicle(vehicle).body
+    sec = pack_section(section)
+    if sec.target_x_m.shape[0] > 1 or sec.v_start_m_s > 0.0:
+        return False
+    # the resistance at rest is rc cos(g) and the downhill force -m g g cos(g): cos(g) > 0 cancels
+    return bool(np.all(body.res_const_n + body.mass_kg * body.gravity_m_s2 * sec.grade >= 0.0))
+
+
 def raise_brake_weak(section, law, tgt_x, tgt_v):
     """The FastrailError of a curve build that failed: the brake cannot hold the line there (the target
     ``law[ERR_TARGET]`` of the packed targets ``tgt_x``, ``tgt_v``)."""

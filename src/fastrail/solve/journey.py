@@ -19,7 +19,7 @@ from ..kernels.codes import (
     SEARCH_TIME_JUMP,
 )
 from ..kernels.pack import max_steps_for, pack_vehicle
-from ..kernels.pack_braking import has_descent_feet, packed_section
+from ..kernels.pack_braking import eco_is_curve, has_descent_feet, packed_section
 from ..kernels.section import NO_COAST, run
 from ..results import JourneyResult
 from .inputs import as_settings, section_label
@@ -212,20 +212,23 @@ def eco_fallback(vehicle, track, targets, n_jobs, q, braking, settings, rows):
     braking curves brake with the full force, but a vehicle that recuperates takes back more of a
     gentler braking (the hybrid's M/G is power-capped): on the built-in line Hybrid 1 on the curves
     alone costs 0.5 % more than the paper's method.
-    Returns (rows, plans: a ``SearchSettings.for_plan`` value per subsection); costs two searches per
-    subsection, one more on one with a steep descent and one more for a vehicle that recuperates.
+    Returns (rows, plans: a ``SearchSettings.for_plan`` value per subsection); costs one search per
+    subsection, one more on one with a limit drop or a descent (where the eco family's run differs from the
+    curve method's), one more on one with a steep descent and one more for a vehicle that recuperates.
     """
     kinds = [settings.plan] * len(rows)
     rows = list(rows)
     everywhere = range(len(rows))
+    planner = vehicle.planning_vehicle()
     alternatives = []
     if settings.coast_descents:
         # coasting ahead of a descent reaches its foot at the limit: at a tight time the optimum coasts less
         # far, and not at all is then the better of the two (measured on a dip at 5 %: 9.8 % against 6.5 %
         # above the DP); only where the subsection has a steep descent (elsewhere the two are one family)
-        planner = vehicle.planning_vehicle()
         alternatives.append(("eco-drops", [i for i, sec in enumerate(track.sections) if has_descent_feet(sec, planner)]))
-    alternatives.append(("curve", everywhere))
+    # where the eco family's run is the curve method's paper family's (no drop, nothing steep: kernels.
+    # pack_braking.eco_is_curve) the eco row is that search's already
+    alternatives.append(("curve", [i for i, sec in enumerate(track.sections) if not eco_is_curve(sec, planner)]))
     if vehicle.can_optimise_braking:
         alternatives.append(("paper", everywhere))
     for kind, where in alternatives:
@@ -233,8 +236,7 @@ def eco_fallback(vehicle, track, targets, n_jobs, q, braking, settings, rows):
         if not where:
             continue
         items = [(track.sections[i], targets[i]) for i in where]
-        alt = run_parallel(optimise_items, items, n_jobs, vehicle.planning_vehicle(), q, braking,
-                           settings.for_plan(kind))
+        alt = run_parallel(optimise_items, items, n_jobs, planner, q, braking, settings.for_plan(kind))
         for i, other in zip(where, alt):
             row = rows[i]
             if row.status == SEARCH_OK:
