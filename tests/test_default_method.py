@@ -58,6 +58,9 @@ def test_optimise_and_time_optimal_default_to_the_eco_family():
     eco = fastrail.optimise(vehicle, LINE, n_jobs=1, method="eco")
     paper = fastrail.optimise(vehicle, LINE, n_jobs=1, method="paper")
     assert default.settings["method"] == "eco" and paper.settings["method"] == "paper"
+    # which of the eco family's variants ran each subsection; the paper's records stay as they were
+    assert len(default.settings["plans"]) == 2 and set(default.settings["plans"]) <= {"eco", "eco-drops", "curve"}
+    assert "plans" not in paper.settings
     assert [s.energy_kwh for s in default.sections] == [s.energy_kwh for s in eco.sections]
     # the reserve is on the eco family's minimum times: the curve method's
     fastest = fastrail.time_optimal(vehicle, LINE)
@@ -165,7 +168,8 @@ def test_the_paper_command_keeps_the_papers_method():
     half = pr.diesel_half(2, reference=False)
     assert half["optimised"].settings["method"] == "paper" and half["fastest"].settings.get("braking") is None
     eco = half["eco"]
-    assert eco.settings["method"] == "eco"
+    assert eco.settings["method"] == "eco" and len(eco.settings["plans"]) == 26
+    assert pr.plans_note(eco).startswith("subsections: ")
     paper = half["optimised"]
     assert [s.target_time_s for s in eco.sections] == [s.target_time_s for s in paper.sections]
     assert eco.fuel_l <= paper.fuel_l

@@ -80,8 +80,7 @@ def packed_section(section, vehicle, braking="paper", q=1.0):
     if braking == "eco":
         # the eco family also coasts into the foot of every steep descent (kernels.coasting): coasting
         # targets among the braking targets, before the stop, with no braking curve of their own
-        feet = descent_feet(base, section.length_m, body.mass_kg * body.gravity_m_s2, body.res_const_n,
-                            body.res_linear_n_s_m, body.res_quad_n_s2_m2, body.speed_max_m_s)
+        feet = feet_of(base, section, body)
         if feet:
             xs = np.concatenate([base[4][:-1], [x for x, _ in feet]])
             vs = np.concatenate([base[5][:-1], [v for _, v in feet]])
@@ -116,9 +115,14 @@ def packed_section(section, vehicle, braking="paper", q=1.0):
 def has_descent_feet(section, vehicle):
     """Whether the eco family coasts ahead of a steep descent on ``section`` (its packed section for
     ``"eco"`` differs from the one for ``"eco-drops"``)."""
-    body = pack_vehicle(vehicle).body
-    return bool(descent_feet(pack_section(section), section.length_m, body.mass_kg * body.gravity_m_s2,
-                             body.res_const_n, body.res_linear_n_s_m, body.res_quad_n_s2_m2, body.speed_max_m_s))
+    return bool(feet_of(pack_section(section), section, pack_vehicle(vehicle).body))
+
+
+def feet_of(packed, section, body):
+    """:func:`kernels.coasting.descent_feet` of the packed section ``packed`` of ``section`` for the body
+    record ``body`` (mass, resistance, top speed)."""
+    return descent_feet(packed, section.length_m, body.mass_kg * body.gravity_m_s2, body.res_const_n,
+                        body.res_linear_n_s_m, body.res_quad_n_s2_m2, body.speed_max_m_s)
 
 
 def eco_is_curve(section, vehicle):

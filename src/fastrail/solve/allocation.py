@@ -37,7 +37,7 @@ from ..kernels.search import X_MAX, fuel_at
 from ..kernels.section import NO_COAST, run
 from .energy_management import with_strategy
 from .inputs import as_settings, as_track, as_vehicle, check_n_jobs, check_reserve, section_label, validate_journey
-from .journey import journey_of, optimised_sections, running_time_targets
+from .journey import journey_of, optimised_sections, plans_record, running_time_targets
 from .sections import search_rows
 
 _SAMPLE_P_TOL = 1e-3  # p_va bracket of the upper sample [-]
@@ -390,10 +390,11 @@ def allocate_time(vehicle, track, total_time_s=None, windows=None, reserve=0.10,
         uniform_t = t_min * total / t_min_total
     dwell = np.array([s.dwell_after_s for s in track.sections])
     common = {"q": q, "optimise_braking": optimise_braking, "total_time_s": total, **dataclasses.asdict(settings)}
-    uniform_sections, bal, rows1 = optimised_sections(vehicle, track, list(uniform_t), n_jobs, q, optimise_braking, settings,
+    uniform_sections, bal, rows1, plans = optimised_sections(vehicle, track, list(uniform_t), n_jobs, q, optimise_braking, settings,
                                                soc_balance)
     uniform = journey_of(vehicle, track, uniform_sections, {**common, "allocation": "uniform",
-                                                            "running_times_s": list(uniform_t)},
+                                                            "running_times_s": list(uniform_t),
+                                                            **plans_record(settings, plans)},
                          optimise_braking, soc_balance, bal)
     t0 = t_min
     if total <= t_min_total + 1e-6:
@@ -426,13 +427,13 @@ def allocate_time(vehicle, track, total_time_s=None, windows=None, reserve=0.10,
         if times is None:
             return TimeAllocation(uniform, uniform, tuple(uniform_t), math.nan, tuple(models), True, total)
     times = np.maximum(times, t0)
-    opt_sections, bal, rows_final = optimised_sections(vehicle, track, list(times), n_jobs, q, optimise_braking, settings,
+    opt_sections, bal, rows_final, plans = optimised_sections(vehicle, track, list(times), n_jobs, q, optimise_braking, settings,
                                            soc_balance)
     price = _price_after(models, uniform_t, times, rows_final, price)
     optimal = journey_of(vehicle, track, opt_sections,
                          {**common, "allocation": "optimal", "running_times_s": [float(t) for t in times],
                           "price_kg_s": price, "uniform_fuel_kg": uniform.fuel_kg,
-                          "uniform_energy_kwh": uniform.energy_kwh},
+                          "uniform_energy_kwh": uniform.energy_kwh, **plans_record(settings, plans)},
                          optimise_braking, soc_balance, bal)
     mine = optimal.fuel_kg if optimal.fuel_l is not None else optimal.energy_kwh
     theirs = uniform.fuel_kg if uniform.fuel_l is not None else uniform.energy_kwh

@@ -26,7 +26,7 @@ from .inputs import DEFAULT_SETTINGS, check_reserve, allocation_name, as_setting
 from .allocation import allocate_time
 from .energy_management import with_strategy
 from .sections import battery_sections, section_result
-from .journey import journey_of, make_journey, optimised_sections, running_time_targets, uniform_targets
+from .journey import journey_of, make_journey, optimised_sections, plans_record, running_time_targets, uniform_targets
 
 
 def evaluate_section(vehicle, track, index, p_va, target_time_s=None, x=0.0, q=1.0, settings=None, braking=None,
@@ -225,11 +225,11 @@ def optimise(vehicle, track, reserve=0.10, n_jobs=2, settings=None, q=1.0, optim
     targets = running_time_targets(vehicle, track, reserve, q, running_times_s, settings)
     if total_time_s is not None:
         targets = uniform_targets(vehicle, track, total_time_s, q, settings)
-    sections, record, _ = optimised_sections(vehicle, track, targets, n_jobs, q, optimise_braking, settings,
+    sections, record, _, plans = optimised_sections(vehicle, track, targets, n_jobs, q, optimise_braking, settings,
                                              soc_balance)
     settings_d = {"reserve": reserve, "q": q, "optimise_braking": optimise_braking, "allocation": "uniform",
                   "running_times_s": None if running_times_s is None and total_time_s is None else targets,
-                  **dataclasses.asdict(settings)}
+                  **dataclasses.asdict(settings), **plans_record(settings, plans)}
     return journey_of(vehicle, track, sections, settings_d, optimise_braking, soc_balance, record)
 
 

@@ -250,8 +250,9 @@ def eco_fallback(vehicle, track, targets, n_jobs, q, braking, settings, rows):
 
 def optimised_sections(vehicle, track, targets, n_jobs, q, braking, settings, soc_balance="subsection", rows=None):
     """The optimised SectionResults for the given running times, a record of the journey (the SOC
-    balance over the journey, or a battery-electric's dwell energy; None otherwise) and the raw search
-    rows (given ``rows`` are used instead of searching); errors name the subsection."""
+    balance over the journey, or a battery-electric's dwell energy; None otherwise), the raw search
+    rows (given ``rows`` are used instead of searching) and the planner of every subsection (a
+    ``SearchSettings.for_plan`` value); errors name the subsection."""
     if rows is None:
         rows = search_rows(vehicle, track, targets, n_jobs, q, braking, settings)
     kinds = [settings.plan] * len(rows)
@@ -291,8 +292,15 @@ def optimised_sections(vehicle, track, targets, n_jobs, q, braking, settings, so
         plans.append((sec, p, s_cr, q_opt, target, sims, x, soc0, kinds[i]))
     if vehicle.runs_on_battery:
         sections, dwell_j = battery_sections(vehicle, [plan[:6] for plan in plans], kinds)
-        return sections, {"dwell_energy_j": dwell_j}, rows
+        return sections, {"dwell_energy_j": dwell_j}, rows, kinds
     sections = [section_result(vehicle, sec, p, s_cr, q_opt, target, simulations=sims, x=x, soc0=soc0,
                                braking=kind)
                 for sec, p, s_cr, q_opt, target, sims, x, soc0, kind in plans]
-    return sections, journey, rows
+    return sections, journey, rows, kinds
+
+
+def plans_record(settings, plans):
+    """What a journey's settings record of the planner per subsection: for the eco family, which of its
+    variants ran each subsection (``eco_fallback``: "eco", "eco-drops", "curve" -- the paper's family on
+    the braking curves -- or "paper"); nothing for the paper's method (its records stay as they were)."""
+    return {"plans": list(plans)} if settings.method == "eco" else {}

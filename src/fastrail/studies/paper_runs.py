@@ -88,6 +88,17 @@ def hybrid_half(jobs, own_step_loop_first=False):
     return out
 
 
+PLAN_NAMES = {"eco": "eco family", "eco-drops": "eco without coasting ahead of descents",
+              "curve": "paper's family on the braking curves", "paper": "paper's family"}
+
+
+def plans_note(journey):
+    """Which planner ran how many subsections of an eco journey (``settings["plans"]``)."""
+    plans = journey.settings["plans"]
+    counts = {p: plans.count(p) for p in PLAN_NAMES if p in plans}
+    return "subsections: " + ", ".join(f"{n} {PLAN_NAMES[p]}" for p, n in counts.items())
+
+
 def _soc_note(journey):
     lo = min(min(s.soc_start, s.soc_end) for s in journey.sections)
     hi = max(max(s.soc_start, s.soc_end) for s in journey.sections)
@@ -98,7 +109,7 @@ def _assemble(d, h):
     vehicle, _, _ = _inputs()
     opt, hyb1 = d["optimised"], h["hybrid_1"]
     price_ml_s = 1000 * d["allocation"].price_kg_s / vehicle.fuel_density_kg_l
-    beyond = [("diesel, eco regime family", d["eco"], opt, "coasts into limit drops and ahead of descents"),
+    beyond = [("diesel, eco regime family", d["eco"], opt, plans_note(d["eco"])),
               ("diesel, optimal time allocation", d["allocation"].optimal, opt, f"time price {price_ml_s:.1f} ml/s"),
               ("hybrid-1, optimal time allocation", h["allocation"].optimal, hyb1, "")]
     for balance in ("subsection", "journey"):
