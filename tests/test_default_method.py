@@ -150,7 +150,7 @@ def test_the_cli_defaults_to_eco_and_takes_the_paper_method(tmp_path, capsys):
         js = tmp_path / f"{len(args)}{''.join(args)}.json"
         assert main(["optimise", "--track", str(line), "--jobs", "1", "--json", str(js), *args]) == 0
         out[tuple(args)] = json.loads(js.read_text())["fuel-optimised"]
-    capsys.readouterr()
+    assert "eco regime family" in capsys.readouterr().out
     assert out[()]["settings"]["method"] == "eco"
     assert out[("--method", "paper")] == out[("--braking", "paper")]
     assert out[("--method", "paper")]["settings"]["method"] == "paper"
@@ -165,12 +165,11 @@ def test_the_paper_command_keeps_the_papers_method():
     """Tables I and II are the paper's method bit for bit; the eco row runs the same timetable."""
     from fastrail.studies import paper_runs as pr
 
-    half = pr.diesel_half(2, reference=False)
-    assert half["optimised"].settings["method"] == "paper" and half["fastest"].settings.get("braking") is None
-    eco = half["eco"]
+    vehicle, track = fastrail.load_vehicle("vt642"), fastrail.load_track("maintalbahn")
+    paper = fastrail.optimise(vehicle, track, reserve=pr.RESERVE, settings=PAPER_SETTINGS)
+    eco = pr.beyond_eco(2)["eco"]
     assert eco.settings["method"] == "eco" and len(eco.settings["plans"]) == 26
     assert pr.plans_note(eco).startswith("subsections: ")
-    paper = half["optimised"]
     assert [s.target_time_s for s in eco.sections] == [s.target_time_s for s in paper.sections]
     assert eco.fuel_l <= paper.fuel_l
     assert np.isclose(eco.time_s, paper.time_s, atol=len(paper.sections) * TOL)

@@ -50,6 +50,12 @@ def test_the_two_process_split_gives_the_runs_of_one_process():
     two = pr.paper_runs(2, reference=False, split=True)
     assert repr(_figures(two)) == repr(_figures(one))  # bit for bit (repr: a diesel's SOC is nan)
     assert two.gaps is None and len(two.beyond) == 7
+    # every run behind Tables I and II and the rows beyond them is the paper's method, but the eco row
+    for j in (one.fastest, one.hybrid_fastest):
+        assert j.settings.get("braking", "paper") == "paper"
+    for j in [one.optimised, one.hybrid_1, one.hybrid_2] + [j for label, j, _, _ in one.beyond if "eco" not in label]:
+        assert j.settings["method"] == "paper", j.kind
+    assert [j.settings["method"] for label, j, _, _ in one.beyond if "eco regime" in label] == ["eco"]
 
 
 def test_the_split_is_for_a_cold_cache_with_two_workers(monkeypatch):

@@ -67,7 +67,7 @@ def _cmd_optimise(args):
         fastest, opt, uniform = _optimised(args, vehicle, track)
     wall = time.perf_counter() - t0
     print(f"vehicle {vehicle.name}, track {track.name}, reserve {100 * args.reserve:g} %, "
-          f"{len(track.sections)} subsections")
+          f"{len(track.sections)} subsections, {opt.settings['method']} regime family")
     rows = [("time-optimal", fastest, 0.0)]
     if uniform is not None:
         rows.append((f"{opt.kind} uniform", uniform, uniform.saving_vs(fastest)))

@@ -34,14 +34,18 @@ def _inputs():
     return load_vehicle("vt642"), load_vehicle("vt642-hybrid"), load_track("maintalbahn")
 
 
-def beyond_eco(vehicle, track, paper_journey, jobs):
+def beyond_eco(jobs):
     """The eco regime family (``SearchSettings.method="eco"``, the default of ``optimise``) on the paper
-    journey's running times: the same timetable, driven by the family that coasts into limit drops and
-    ahead of steep descents (per subsection the cheapest of it and the paper's family)."""
+    journey's running times (the paper method's minimum times + RESERVE, as ``optimise`` takes them): the
+    same timetable, driven by the family that coasts into limit drops and ahead of steep descents (per
+    subsection the cheapest of it and the paper's family). In the diesel's half: as a third task of the
+    first run's two workers it took longer (measured 223 against 201 s)."""
     from ..solve.api import optimise
+    from ..solve.journey import running_time_targets
 
-    times = [s.target_time_s for s in paper_journey.sections]
-    return optimise(vehicle, track, running_times_s=times, n_jobs=jobs, settings=SearchSettings(method="eco"))
+    vehicle, _, track = _inputs()
+    times = running_time_targets(vehicle, track, RESERVE, settings=PAPER)
+    return {"eco": optimise(vehicle, track, running_times_s=times, n_jobs=jobs, settings=SearchSettings(method="eco"))}
 
 
 def diesel_half(jobs, reference):
@@ -53,7 +57,7 @@ def diesel_half(jobs, reference):
     out = {"fastest": time_optimal(vehicle, track, method="paper"),
            "optimised": optimise(vehicle, track, reserve=RESERVE, n_jobs=jobs, settings=PAPER)}
     out["allocation"] = allocate_time(vehicle, track, reserve=RESERVE, n_jobs=jobs, settings=PAPER)
-    out["eco"] = beyond_eco(vehicle, track, out["optimised"], jobs)
+    out.update(beyond_eco(jobs))
     if reference:
         from .optimal_reference import optimality_gaps
 
