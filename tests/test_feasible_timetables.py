@@ -154,7 +154,7 @@ def test_every_running_time_between_the_minimum_and_the_stated_maximum_is_met(jo
         return
     times = []
     for sec, f in zip(track.sections, fastest.sections):
-        slow = slowest_time(vehicle, sec)
+        slow = slowest_time(vehicle, sec, settings=fastrail.SearchSettings(method="paper"))
         times.append(f.time_s + share * (slow - f.time_s))
     opt = fastrail.optimise(vehicle, track, running_times_s=times, n_jobs=1, method="paper")
     for s, t in zip(opt.sections, times):
@@ -198,7 +198,7 @@ def test_infeasible_running_times_name_the_range_and_why():
     track = fastrail.Track(stations_m=[0, 3000], speed_limits=[(0, 3000, 100 * KMH)], return_journey=False)
     sec = track.sections[0]
     t_min = fastrail.time_optimal(VT642, track, method="paper").sections[0].time_s
-    t_max = slowest_time(VT642, sec)
+    t_max = slowest_time(VT642, sec, settings=fastrail.SearchSettings(method="paper"))
     with pytest.raises(InfeasibleError, match=r"subsection 0 .*below the minimum running time .*feasible range \["):
         fastrail.optimise(VT642, track, running_times_s=[t_min - 1.0], n_jobs=1, method="paper")
     with pytest.raises(InfeasibleError, match=r"subsection 0 .*above the maximum running time .*feasible range \["):

@@ -185,7 +185,7 @@ def test_pipeline_never_crashes(tmp_path_factory, line, vehicle, reserve, p_va):
             check_section(veh, sec, f)
             # the reserve's running time, or the slowest run the searches reach where that is
             # sooner (a subsection too short or too slow to spend the whole reserve)
-            slowest = slowest_time(veh, sec, cap_s=(1 + reserve) * f.time_s)
+            slowest = slowest_time(veh, sec, settings=fastrail.SearchSettings(method="paper"), cap_s=(1 + reserve) * f.time_s)
             target = (1 + reserve) * f.time_s if slowest is None else min((1 + reserve) * f.time_s, slowest)
             check_section(veh, sec, o, target=target)
         check_section(veh, trk.sections[0], one)
