@@ -17,6 +17,10 @@ import pytest
 import fastrail
 from fastrail.cli.main import main
 from fastrail.errors import FastrailError
+from fastrail.kernels.pack import max_steps_for, pack_vehicle
+from fastrail.kernels.pack_braking import packed_section
+from fastrail.kernels.section import run
+from fastrail.solve.journey import section_plans, slowest_time
 from fastrail.solve.inputs import METHODS, PAPER_SETTINGS
 from fastrail.track import KMH
 
@@ -114,6 +118,39 @@ def test_every_study_runs_with_the_eco_family(study):
     if vehicle.hybrid_active and kwargs.get("soc_balance") != "journey":
         for res in journey.sections:
             assert abs(res.soc_end - res.soc_start) <= fastrail.SearchSettings().soc_tol
+
+
+def test_the_slowest_time_is_the_slowest_variant_the_eco_family_may_run():
+    """Rolling freely down a steep descent the eco family's own slowest run is far faster than the paper
+    family's on the curves, which ``eco_fallback`` runs where the eco family cannot: the slowest time
+    of the default settings is the slower of the two, a reserve stretches up to it and a running time
+    between the two is met (they were capped at, and refused above, the eco family's own 41 s)."""
+    vehicle = fastrail.load_vehicle("vt642")
+    track = fastrail.Track(stations_m=[0.0, 100.0], speed_limits=[(0, 100, 10 * KMH)],
+                           gradients=[(0, 50, -0.03125)], return_journey=False)
+    sec = track.sections[0]
+    settings = fastrail.SearchSettings()
+    planner = vehicle.planning_vehicle()
+    eco = run(pack_vehicle(planner), packed_section(sec, planner, "eco", 1.0), sec.length_m, settings.p_floor,
+              0.0, 1.0, 0.0, 0.5, max_steps_for(sec))[1]
+    curve = slowest_time(vehicle, sec, settings=fastrail.SearchSettings(method="paper", braking="curve"))
+    assert eco < 45.0 < curve
+    own = fastrail.SearchSettings(coast_descents=False)
+    assert section_plans(vehicle, sec, settings) == ["eco", "eco-drops", "curve"]
+    assert section_plans(vehicle, sec, PAPER_SETTINGS) == ["paper"]
+    assert section_plans(vehicle, sec, own) == ["eco-drops", "curve"]
+    slowest = slowest_time(vehicle, sec)
+    assert slowest == pytest.approx(curve, abs=1e-9) and slowest > 70.0
+    fast = fastrail.time_optimal(vehicle, track).sections[0].time_s
+    reserve = fastrail.optimise(vehicle, track, reserve=1.0, n_jobs=1)
+    assert 2.0 * fast > slowest and reserve.sections[0].time_s == pytest.approx(slowest, abs=TOL)
+    target = 0.5 * (45.0 + slowest)
+    timed = fastrail.optimise(vehicle, track, running_times_s=[target], n_jobs=1)
+    assert timed.sections[0].time_s == pytest.approx(target, abs=TOL)
+    for result, t in ((reserve, slowest), (timed, target)):
+        check_section(vehicle, sec, result.sections[0], target=t, curves=True)
+    with pytest.raises(fastrail.InfeasibleError, match=rf"above the maximum running time {slowest:.2f} s"):
+        fastrail.optimise(vehicle, track, running_times_s=[slowest + 1.0], n_jobs=1)
 
 
 def test_allocate_time_and_compare_take_the_method():

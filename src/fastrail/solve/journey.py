@@ -77,19 +77,50 @@ def make_journey(kind, vehicle, track, sections, settings, standing_vehicle=None
         vehicle_json=to_json(vehicle), track_json=to_json(track), dwell_aux_j=float(dwell_aux),
     )
 
+def section_plans(vehicle, section, settings):
+    """The planners a subsection may run with ``settings`` (``SearchSettings.for_plan`` values), the
+    settings' own first: for the eco family also the variants :func:`eco_fallback` searches there."""
+    settings = as_settings(settings)
+    plans = [settings.plan]
+    if settings.method != "eco":
+        return plans
+    planner = vehicle.planning_vehicle()
+    if settings.coast_descents and has_descent_feet(section, planner):
+        # coasting ahead of a descent reaches its foot at the limit: at a tight time the optimum coasts less
+        # far, and not at all is then the better of the two (measured on a dip at 5 %: 9.8 % against 6.5 %
+        # above the DP); only where the subsection has a steep descent (elsewhere the two are one family)
+        plans.append("eco-drops")
+    if not eco_is_curve(section, planner):
+        # where the eco family's run is the curve method's paper family's (no drop, nothing steep) the
+        # eco row is that search's already
+        plans.append("curve")
+    if vehicle.can_optimise_braking:
+        plans.append("paper")
+    return plans
+
+
 def slowest_time(vehicle, section, q=1.0, settings=None, cap_s=None):
     """Running time of the slowest run the searches reach [s]: desired speed ``p_floor`` x the limit,
-    coasting from the end of the acceleration; None when it is slower than ``cap_s`` (the run stops
-    there, so the check costs no more than the time it asks about).
+    coasting from the end of the acceleration -- for the eco family the slowest of the variants it
+    may run (:func:`section_plans`: rolling freely down a descent, its own is faster than the paper
+    family's on the curves); None when it is slower than ``cap_s`` (the run stops there, so the check
+    costs no more than the time it asks about).
 
     A subsection of a few metres never reaches even that desired speed: accelerating and braking, its
     running time is fixed at (almost) the time-optimal one, and no reserve can stretch it.
     """
+    settings = as_settings(settings)
     steps = max_steps_for(section) if cap_s is None else min(max_steps_for(section), int(cap_s) + 2)
     plan = vehicle.planning_vehicle()
-    st, t = run(pack_vehicle(plan), packed_section(section, plan, as_settings(settings).plan, q), section.length_m,
-                as_settings(settings).p_floor, 0.0, q, 0.0, 0.5, steps)[:2]
-    return float(t) if st == OK and (cap_s is None or t <= cap_s) else None
+    veh = pack_vehicle(plan)
+    slowest = 0.0
+    for kind in section_plans(vehicle, section, settings):
+        st, t = run(veh, packed_section(section, plan, kind, q), section.length_m, settings.p_floor, 0.0, q, 0.0,
+                    0.5, steps)[:2]
+        if st != OK or (cap_s is not None and t > cap_s):
+            return None
+        slowest = max(slowest, float(t))
+    return slowest
 
 
 def reachable_targets(vehicle, track, targets, q=1.0, settings=None):
@@ -218,21 +249,10 @@ def eco_fallback(vehicle, track, targets, n_jobs, q, braking, settings, rows):
     """
     kinds = [settings.plan] * len(rows)
     rows = list(rows)
-    everywhere = range(len(rows))
     planner = vehicle.planning_vehicle()
-    alternatives = []
-    if settings.coast_descents:
-        # coasting ahead of a descent reaches its foot at the limit: at a tight time the optimum coasts less
-        # far, and not at all is then the better of the two (measured on a dip at 5 %: 9.8 % against 6.5 %
-        # above the DP); only where the subsection has a steep descent (elsewhere the two are one family)
-        alternatives.append(("eco-drops", [i for i, sec in enumerate(track.sections) if has_descent_feet(sec, planner)]))
-    # where the eco family's run is the curve method's paper family's (no drop, nothing steep: kernels.
-    # pack_braking.eco_is_curve) the eco row is that search's already
-    alternatives.append(("curve", [i for i, sec in enumerate(track.sections) if not eco_is_curve(sec, planner)]))
-    if vehicle.can_optimise_braking:
-        alternatives.append(("paper", everywhere))
-    for kind, where in alternatives:
-        where = list(where)
+    plans = [section_plans(vehicle, sec, settings) for sec in track.sections]
+    for kind in ("eco-drops", "curve", "paper"):
+        where = [i for i, p in enumerate(plans) if kind in p[1:]]
         if not where:
             continue
         items = [(track.sections[i], targets[i]) for i in where]
@@ -242,7 +262,9 @@ def eco_fallback(vehicle, track, targets, n_jobs, q, braking, settings, rows):
             if row.status == SEARCH_OK:
                 take = other.status == SEARCH_OK and other.cost < row.cost
             else:
-                take = row.status in (SEARCH_INFEASIBLE, SEARCH_TIME_JUMP)
+                # a time the eco family cannot meet, or above its slowest run (rolling down a descent
+                # is faster than the paper family's slowest run)
+                take = row.status in (SEARCH_INFEASIBLE, SEARCH_TIME_JUMP, SEARCH_EARLY)
             if take:
                 rows[i], kinds[i] = other, kind
     return rows, kinds
