@@ -65,7 +65,7 @@ def check_section(vehicle, section, res, target=None, curves=False):
         assert np.all(tr.traction_force_n <= max(f for _, f in vehicle.effort_curve) * (1 + 1e-9))
         return
     if vehicle.is_electric:
-        check_electric(vehicle, section, res)
+        check_electric(vehicle, section, res, curves)
         return
     check_powertrain(vehicle, section, res, curves)
 
@@ -111,9 +111,9 @@ def check_powertrain(vehicle, section, res, curves=False):
     assert np.all(tr.fuel_rate >= 0.0)
 
 
-def check_electric(vehicle, section, res):
+def check_electric(vehicle, section, res, curves=False):
     """Electric traction: force cap, electric brake within its caps and the braking, the supply's
-    energy balance, the battery's SOC window."""
+    energy balance, the battery's SOC window; ``curves`` as :func:`check_section`."""
     tr = res.trajectory
     body = getattr(vehicle, "traction", vehicle)
     planner = vehicle.as_electric() if hasattr(vehicle, "as_electric") else vehicle
@@ -124,6 +124,23 @@ def check_electric(vehicle, section, res):
     f_e = tr.electric_brake_force_n
     assert np.all(f_e >= 0.0)
     assert np.all(f_e <= tr.braking_force_n * (1 + 1e-9) + 1e-9)
+    if not getattr(planner, "friction_brake", True):
+        # no friction brake: the brakes never brake beyond what the electric brake gives (holding a
+        # descent too): its force cap and, at a speed v, P_cap / v -- within a step at most at the step's
+        # lowest speed (the booking above caps the electric share at the highest); in the cell before the
+        # stop 1e-4, as the brake cap of check_powertrain
+        v_low = np.minimum(tr.v_m_s, np.append(tr.v_m_s[1:], section.v_end_m_s))
+        f_cap = np.full(v_low.shape, np.inf if planner.regen_force_max_n is None else planner.regen_force_max_n)
+        if planner.regen_power_max_w is not None:
+            f_cap = np.minimum(f_cap, planner.regen_power_max_w / np.maximum(v_low, 1e-12))
+        last_cell = np.append(tr.s_m[1:], tr.s_end_m) >= section.length_m - CURVE_STEP_M
+        # the paper's planner brakes at its constant b whatever the gradient: down a descent that asks
+        # more than an all-electric brake gives (the braking curves follow the real brake instead)
+        judged = ~last_cell if curves else ~last_cell & (tr.regime != BRAKE)
+        assert np.all(tr.braking_force_n[judged] <= f_cap[judged] * (1 + 1e-6) + 1e-6), \
+            "braking beyond the electric brake"
+        if curves:
+            assert np.all(tr.braking_force_n[last_cell] <= f_cap[last_cell] * (1 + 1e-4))
     if getattr(planner, "regen_force_max_n", None) is not None:
         assert np.all(f_e <= planner.regen_force_max_n * (1 + 1e-9))
     if getattr(planner, "regen_power_max_w", None) is not None:

@@ -20,7 +20,7 @@ from fastrail.errors import FastrailError, InfeasibleError
 from fastrail.kernels import layout as L
 from fastrail.kernels.pack import max_steps_for, pack_vehicle
 from fastrail.kernels.braking import LAW_STEP
-from fastrail.kernels.pack_braking import brake_law, packed_section
+from fastrail.kernels.pack_braking import HOLD_MARGIN, brake_law, held_section, packed_section
 from fastrail.kernels.section import NO_COAST, run, simulate
 from fastrail.results import BATTERY_FIELDS, ELECTRIC_FIELDS, HYBRID_FIELDS, TRAJECTORY_FIELDS
 from fastrail.testing import twin
@@ -29,6 +29,7 @@ from fastrail.vehicles.components import GRAVITY_M_S2
 
 from conftest import simple_vehicle
 from electric_cases import electric_vehicle
+from invariants import check_section
 from test_feasible_timetables import electric as probe_electric
 
 G_N = GRAVITY_M_S2  # the model's gravity (fastrail.vehicles.components)
@@ -331,6 +332,76 @@ def test_a_brake_that_cannot_hold_a_descent_is_an_error_naming_the_place():
         fastrail.time_optimal(weak, track, braking="curve", method="paper")
     with pytest.raises(FastrailError, match="braking must be one of 'paper', 'curve'"):
         fastrail.time_optimal(weak, track, braking="parabola", method="paper")
+
+
+# --- a descent the brake holds only below its limit
+
+REGEN_ONLY = probe_electric(False, 70_000, 50_000, 300_000)  # 300 kW: 10.8 kN at 100 km/h, 50 kN below 21.6 km/h
+HELD_LINE = fastrail.Track(stations_m=[0.0, 8000.0], speed_limits=[(0, 8000, 100 * KMH)],
+                           gradients=[(2000, 6000, -0.025)], return_journey=True)
+
+
+def held_speed_m_s(vehicle, grade):
+    """Where P_cap / v + resistance balance the downhill force (bisection on the physics alone)."""
+    cos_g = 1.0 / math.hypot(1.0, grade)
+
+    def net(v):
+        brake = min(vehicle.regen_force_max_n, vehicle.regen_power_max_w / max(v, 1e-12))
+        res = vehicle.davis_a_n * cos_g + vehicle.davis_b_n_s_m * v + vehicle.davis_c_n_s2_m2 * v * v
+        return brake + res + vehicle.mass_kg * G_N * grade * cos_g
+
+    lo, hi = 0.0, 100 * KMH
+    for _ in range(200):
+        lo, hi = ((lo + hi) / 2, hi) if net((lo + hi) / 2) > 0 else (lo, (lo + hi) / 2)
+    return lo
+
+
+@pytest.mark.parametrize("method", ["paper", "eco"])
+def test_a_descent_the_brake_holds_only_below_its_limit_is_run_at_that_speed(method):
+    """At 100 km/h the 300 kW electric brake and the resistance leave the train speeding up down 2.5 %; at
+    77 km/h they hold it. The planner runs the descent at that speed (a limit drop to it, its own
+    braking target): the brakes never brake beyond the electric brake (before, the train held 100 km/h
+    there with 12.9 kN of a friction brake it does not have), limits and stops hold, the kernel equals
+    the twin, and the climb back is untouched."""
+    down, up = HELD_LINE.sections
+    v_held = held_speed_m_s(REGEN_ONLY, -0.025)
+    assert 75 * KMH < v_held < 80 * KMH
+    held = held_section(down, REGEN_ONLY)
+    np.testing.assert_allclose(held.limit_x_m, [0.0, 2000.0, 6000.0])
+    np.testing.assert_allclose(held.limit_v_m_s, [100 * KMH, v_held * (1 - HOLD_MARGIN), 100 * KMH], rtol=1e-9)
+    np.testing.assert_allclose(held.target_x_m, [2000.0, 8000.0])
+    assert held_section(up, REGEN_ONLY) is up
+    for journey in (fastrail.time_optimal(REGEN_ONLY, HELD_LINE, method=method),
+                    fastrail.optimise(REGEN_ONLY, HELD_LINE, reserve=0.1, n_jobs=1, method=method)):
+        for sec, res in zip(HELD_LINE.sections, journey.sections):
+            check_section(REGEN_ONLY, sec, res, curves=method == "eco")
+        tr = journey.sections[0].trajectory
+        on_descent = (tr.s_m >= 2000.0) & (tr.s_m <= 6000.0)
+        assert tr.v_m_s[on_descent].max() <= v_held * (1 + 1e-9)
+    braking = "curve" if method == "eco" else "paper"
+    veh, n = pack_vehicle(REGEN_ONLY), max_steps_for(down)
+    for p_va, s_cr in [(1.0, NO_COAST), (0.9, 4000.0)]:
+        rec = np.zeros((L.NREC, n))
+        r = simulate(veh, packed_section(down, REGEN_ONLY, braking), down.length_m, p_va, s_cr, 1.0, 0.0, 0.5, n, rec)
+        ref, _ = twin.simulate_reference(REGEN_ONLY, down, p_va, s_cr, braking=braking)
+        assert r.status == ref.status == 0 and r.steps == ref.steps
+        for name in ("time_s", "cost", "braking_work_j", "s_end_m", "recuperated_j"):
+            assert getattr(r, name) == pytest.approx(getattr(ref, name), rel=1e-9, abs=1e-9), name
+
+
+def test_a_limit_drop_on_a_descent_the_brake_cannot_hold_at_the_drop_is_met():
+    """Found by the feasible-timetable fuzz with the eco default: a 100 km/h limit from 1 m on a 400 m line
+    down 2.2 %, where 300 kW cannot hold 100 km/h. The drop's braking curve was refused at once ("the
+    brake cannot hold the train at 100.0 km/h"), though the train never gets near that speed there. Now
+    both limits are the speed the brake holds (``held_section``), and a curve that meets a gradient the
+    brake holds only more slowly falls backward toward that speed instead of failing."""
+    track = fastrail.Track(stations_m=[0, 400], speed_limits=[(0, 1, 110 * KMH), (1, 400, 100 * KMH)],
+                           gradients=[(0, 400, -0.022)], dwell_s=10.0, return_journey=False)
+    for method in ("eco", "paper"):
+        opt = fastrail.optimise(REGEN_ONLY, track, reserve=0.02, n_jobs=1, method=method)
+        (sec,), (res,) = track.sections, opt.sections
+        assert abs(res.time_s - res.target_time_s) <= SETTINGS.time_tol_s
+        check_section(REGEN_ONLY, sec, res, target=res.target_time_s, curves=method == "eco")
 
 
 def test_the_curves_follow_q_and_the_vehicle():

@@ -88,7 +88,7 @@ def journeys(draw):
     return track, draw(st.integers(20, 300)) / 1000.0
 
 
-def legitimate_refusal(err, vehicle, track, reserve):
+def legitimate_refusal(err, vehicle, track, reserve, method="paper"):
     """True if the refusal is genuinely infeasible (and says so)."""
     msg = str(err)
     if "too steep for the vehicle to start on" in msg:
@@ -96,17 +96,17 @@ def legitimate_refusal(err, vehicle, track, reserve):
     if "cannot be met: it is below the minimum (time-optimal) running time" in msg:
         # a hybrid runs its diesel's running times: its own minimum may be above them
         i = int(msg.split("subsection ")[1].split(" ")[0])
-        own = fastrail.time_optimal(vehicle, track, method="paper").sections[i].time_s
-        diesel = fastrail.time_optimal(vehicle.timing_vehicle(), track, method="paper").sections[i].time_s
+        own = fastrail.time_optimal(vehicle, track, method=method).sections[i].time_s
+        diesel = fastrail.time_optimal(vehicle.timing_vehicle(), track, method=method).sections[i].time_s
         return diesel * (1.0 + reserve) < own and "feasible range [" in msg
     return False
 
 
-def check_journey(vehicle, track, reserve):
+def check_journey(vehicle, track, reserve, method="paper"):
     try:
-        opt = fastrail.optimise(vehicle, track, reserve=reserve, n_jobs=1, method="paper")
+        opt = fastrail.optimise(vehicle, track, reserve=reserve, n_jobs=1, method=method)
     except InfeasibleError as err:
-        assert legitimate_refusal(err, vehicle, track, reserve), str(err)
+        assert legitimate_refusal(err, vehicle, track, reserve, method), str(err)
         return
     for s in opt.sections:
         assert abs(s.time_s - s.target_time_s) <= TOL, (s.index, s.time_s, s.target_time_s)
@@ -122,43 +122,52 @@ def check_journey(vehicle, track, reserve):
 
 KINDS = {"vt642": 60, "vt642-hybrid": 20, "simple": 45, "electric-friction": 45, "electric-regen-only": 45,
          "battery-electric": 45, "diesel-electric": 45}  # 305 journeys in CI, x 7 (2 135) in the long profile
+ECO_SHARE = 3  # the eco default (two to four searches per subsection) on a third as many journeys in CI
 
 
+@pytest.mark.parametrize("method", ["paper", "eco"])
 @pytest.mark.parametrize("kind", list(KINDS))
-def test_every_feasible_timetable_is_met(kind):
-    n = KINDS[kind] * (7 if LONG else 1)
+def test_every_feasible_timetable_is_met(kind, method):
+    n = KINDS[kind] * (7 if LONG else 1) // (1 if LONG or method == "paper" else ECO_SHARE)
 
     @settings(max_examples=n, deadline=None, derandomize=not LONG, database=None,
               suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
     @given(journey=journeys(), vehicle=vehicles(kind))
     def one(journey, vehicle):
         track, reserve = journey
-        check_journey(vehicle, track, reserve)
+        check_journey(vehicle, track, reserve, method)
 
     one()
 
 
-@settings(max_examples=60 if LONG else 12, deadline=None, derandomize=not LONG, database=None,
-          suppress_health_check=[HealthCheck.too_slow])
-@given(journey=journeys(), kind=st.sampled_from(["vt642", "simple", "electric-friction", "diesel-electric"]),
-       share=st.floats(0.0, 1.0))
-def test_every_running_time_between_the_minimum_and_the_stated_maximum_is_met(journey, kind, share):
-    """Timetables anywhere in [time-optimal, slowest_time] (the stated maximum) of every subsection."""
-    track, _ = journey
-    vehicle = {"vt642": VT642, "simple": simple_vehicle(), "electric-friction": electric(True, 85_000, 80_000, 8e5),
-               "diesel-electric": diesel_electric()}[kind]
-    try:
-        fastest = fastrail.time_optimal(vehicle, track, method="paper")
-    except InfeasibleError as err:
-        assert "too steep for the vehicle to start on" in str(err)
-        return
-    times = []
-    for sec, f in zip(track.sections, fastest.sections):
-        slow = slowest_time(vehicle, sec, settings=fastrail.SearchSettings(method="paper"))
-        times.append(f.time_s + share * (slow - f.time_s))
-    opt = fastrail.optimise(vehicle, track, running_times_s=times, n_jobs=1, method="paper")
-    for s, t in zip(opt.sections, times):
-        assert abs(s.time_s - t) <= TOL, (s.index, s.time_s, t)
+@pytest.mark.parametrize("method", ["paper", "eco"])
+def test_every_running_time_between_the_minimum_and_the_stated_maximum_is_met(method):
+    """Timetables anywhere in [time-optimal, slowest_time] (the stated maximum) of every subsection, with
+    the method's own minimum and maximum."""
+    chosen = fastrail.SearchSettings(method=method)
+
+    @settings(max_examples=60 if LONG else 12, deadline=None, derandomize=not LONG, database=None,
+              suppress_health_check=[HealthCheck.too_slow])
+    @given(journey=journeys(), kind=st.sampled_from(["vt642", "simple", "electric-friction", "diesel-electric"]),
+           share=st.floats(0.0, 1.0))
+    def one(journey, kind, share):
+        track, _ = journey
+        vehicle = {"vt642": VT642, "simple": simple_vehicle(),
+                   "electric-friction": electric(True, 85_000, 80_000, 8e5), "diesel-electric": diesel_electric()}[kind]
+        try:
+            fastest = fastrail.time_optimal(vehicle, track, method=method)
+        except InfeasibleError as err:
+            assert "too steep for the vehicle to start on" in str(err)
+            return
+        times = []
+        for sec, f in zip(track.sections, fastest.sections):
+            slow = slowest_time(vehicle, sec, settings=chosen)
+            times.append(f.time_s + share * (slow - f.time_s))
+        opt = fastrail.optimise(vehicle, track, running_times_s=times, n_jobs=1, method=method)
+        for s, t in zip(opt.sections, times):
+            assert abs(s.time_s - t) <= TOL, (s.index, s.time_s, t)
+
+    one()
 
 
 def test_the_issue_case_is_optimised():

@@ -98,8 +98,9 @@ def integrate_curve(x_end, v_end, h, f_cap, p_cap, q, mass_g, rc, rl, rq, inv_me
 
     RK4 in w = v^2 over each cell, split where a gradient piece starts. The curve ends one node past
     V_TOP_MARGIN * v_top or past the section start. Returns (n nodes, status, x, v, grade): status
-    BUILD_BRAKE_WEAK where the deceleration is not positive at a speed the train may run there (at
-    or below the limit), with the place. With ``w_floor >= 0`` (a coasting curve through a descent,
+    BUILD_BRAKE_WEAK where the brake cannot hold the train at any speed on a gradient the curve
+    reaches at a speed the train may run there (at or below the limit), with the place; where it
+    holds it only below the curve's speed, the curve falls backward toward that speed. With ``w_floor >= 0`` (a coasting curve through a descent,
     ``kernels.coasting``) a deceleration that is not positive is followed instead (v^2 falls backward)
     and the curve ends where v^2 falls below ``w_floor`` or where a climb starts (coasting up a climb
     to reach a descent costs more time than the descent gives back).
@@ -125,7 +126,11 @@ def integrate_curve(x_end, v_end, h, f_cap, p_cap, q, mass_g, rc, rl, rq, inv_me
             f_grad = mass_g * g * cos_g
             span = p - lo
             k1 = 2.0 * decel_m_s2(math.sqrt(w), f_cap, p_cap, q, f_grad, cos_g, rc, rl, rq, inv_meff)
-            if k1 <= 0.0 and w_floor < 0.0:
+            if k1 <= 0.0 and w_floor < 0.0 and (
+                    w <= 0.0 or decel_m_s2(0.0, f_cap, p_cap, q, f_grad, cos_g, rc, rl, rq, inv_meff) <= 0.0):
+                # the brake cannot hold the train here at any speed; where it holds it at a lower speed
+                # (a power-capped electric brake grows as v falls) the curve is followed instead: v^2
+                # falls backward toward that speed, and braking along it the train speeds up to the target
                 weak = True
                 break
             w2 = max(w + 0.5 * span * k1, 0.0)

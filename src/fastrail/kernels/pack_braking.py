@@ -5,15 +5,19 @@ is the vehicle's full braking deceleration (the paper's b at q = 1, a force that
 vehicle); F_cap and P_cap are finite only for an all-electric brake (``ElectricVehicle(friction_brake=
 False)`` and the battery-electric vehicle built on it): the electric brake's caps.
 :func:`packed_section` adds the curve tables of ``kernels.braking`` to the paper's arrays and builds
-them for ``q``; a brake that cannot hold a descent below its limit is a FastrailError naming the
-place.
+them for ``q``; a brake that cannot hold a descent at any speed is a FastrailError naming the place,
+and where it holds one only below the limit (a power-capped electric brake), :func:`held_section`
+lowers the limit there to the speed it holds.
 """
 
+import dataclasses
 import math
 
 import numpy as np
+from scipy.optimize import brentq
 
 from ..errors import FastrailError
+from ..memo import by_identity
 from .braking import (
     BUILD_OK,
     CURVE_STEP_M,
@@ -36,6 +40,7 @@ from .pack import pack_section, pack_vehicle
 from .section_records import CurveSection, EcoSection
 
 BRAKING_METHODS = ("paper", "curve")
+HOLD_MARGIN = 1e-3  # a lowered limit lies this share below the speed the full brake just holds
 # what a packed section carries: a braking method's tables, or "eco" -- the curve method's plus the
 # coasting curves of the eco regime family (kernels.coasting)
 SECTION_KINDS = (*BRAKING_METHODS, "eco", "eco-drops")  # "eco-drops": no coasting ahead of descents
@@ -69,9 +74,10 @@ def packed_section(section, vehicle, braking="paper", q=1.0):
     ``"paper"``; for ``"curve"`` that plus the curve tables, built for ``vehicle`` at ``q``; for
     ``"eco"`` (a SECTION_KINDS value: the eco regime family) that plus the coasting curves (``"eco-drops"``:
     of the limit drops only, no descent's)."""
-    base = pack_section(section)
     if braking not in SECTION_KINDS:
         check_braking(braking)
+    section = held_section(section, vehicle) if q == 1.0 else held_section.__wrapped__(section, vehicle, q)
+    base = pack_section(section)
     if braking == "paper":
         return base
     a_cap, f_cap, p_cap = brake_law(vehicle)
@@ -112,9 +118,49 @@ def packed_section(section, vehicle, braking="paper", q=1.0):
     return sec
 
 
+@by_identity()
+def held_section(section, vehicle, q=1.0):
+    """``section`` with its limit lowered wherever the vehicle's full brake (:func:`brake_law`, at
+    ``q``) cannot hold the train at the limit on a descent but holds it at a lower speed: there the
+    limit is that speed (less ``HOLD_MARGIN``), a limit drop with its braking target. Faster, the
+    train would speed up whatever it brakes; at the limit it would brake with more than its brake
+    gives. ``section`` itself where nothing is lowered (a friction brake holds every gradient of
+    the fuzzed lines); a descent the brake cannot hold at any speed is left to the curve build, which
+    names it."""
+    a_cap, f_cap, p_cap = brake_law(vehicle)
+    body = pack_vehicle(vehicle).body
+    f_full = min(a_cap * body.rot_factor * body.mass_kg, f_cap)
+
+    def net_n(v, grade):
+        # brake, resistance and gradient force against the motion, as kernels.braking.decel_m_s2
+        cos_g = 1.0 / math.sqrt(1.0 + grade * grade)
+        f_b = f_full if v * f_full <= p_cap else p_cap / v
+        return (q * f_b + body.res_const_n * cos_g + body.res_linear_n_s_m * v + body.res_quad_n_s2_m2 * v * v
+                + body.mass_kg * body.gravity_m_s2 * grade * cos_g)
+
+    if not np.any(section.grade < 0.0):
+        return section
+    xs = np.union1d(section.limit_x_m, section.grade_x_m)
+    lim = section.limit_v_m_s[np.searchsorted(section.limit_x_m, xs, side="right") - 1]
+    grade = section.grade[np.searchsorted(section.grade_x_m, xs, side="right") - 1]
+    held = lim.copy()
+    for k, (v, g) in enumerate(zip(lim, grade)):
+        if g < 0.0 and net_n(v, g) <= 0.0 < net_n(0.0, g):
+            held[k] = brentq(net_n, 0.0, v, args=(g,), xtol=1e-12) * (1.0 - HOLD_MARGIN)
+    if np.array_equal(held, lim):
+        return section
+    keep = np.concatenate([[True], held[1:] != held[:-1]])
+    lx, lv = xs[keep], held[keep]
+    drop = np.flatnonzero(lv[1:] < lv[:-1]) + 1
+    return dataclasses.replace(section, limit_x_m=lx, limit_v_m_s=lv,
+                               target_x_m=np.append(lx[drop], section.length_m),
+                               target_v_m_s=np.append(lv[drop], section.v_end_m_s))
+
+
 def has_descent_feet(section, vehicle):
     """Whether the eco family coasts ahead of a steep descent on ``section`` (its packed section for
     ``"eco"`` differs from the one for ``"eco-drops"``)."""
+    section = held_section(section, vehicle)
     return bool(feet_of(pack_section(section), section, pack_vehicle(vehicle).body))
 
 
@@ -131,7 +177,7 @@ def eco_is_curve(section, vehicle):
     whose downhill force exceeds the running resistance at rest (so coasting never speeds the train up,
     and the eco family never rolls freely). ``solve.journey.eco_fallback`` then searches it once."""
     body = pack_vehicle(vehicle).body
-    sec = pack_section(section)
+    sec = pack_section(held_section(section, vehicle))
     if sec.target_x_m.shape[0] > 1 or sec.v_start_m_s > 0.0:
         return False
     # the resistance at rest is rc cos(g) and the downhill force -m g g cos(g): cos(g) > 0 cancels

@@ -99,7 +99,7 @@ from ..vehicles.components import GRAVITY_M_S2, RPM
 from ..vehicles.conventional import HydroMechanicVehicle, SimpleVehicle
 from ..vehicles.tractive_effort import DieselTractiveEffortVehicle, TractiveEffortVehicle
 from .twin_braking import ON_CURVE_REL_TOL as CURVE_ON_REL_TOL
-from .twin_braking import BrakingCurves, CoastingCurves, EcoTargets
+from .twin_braking import BrakingCurves, CoastingCurves, EcoTargets, held_section
 
 # --- planner constants (the kernel's; a test checks that they are equal)
 EPS_X = 1e-6  # [m] positions closer than this are the same point
@@ -1459,6 +1459,8 @@ class Run:
 
     def __init__(self, vehicle, section, p_va, s_cr, q, x=0.0, soc0=None, braking="paper"):
         self.train = train_model(vehicle)
+        # where the brake holds a descent only below its limit, the limit there is the held speed
+        section = held_section(vehicle, section, float(q), self.train)
         if braking == "eco":
             section = EcoTargets(section, self.train)  # the eco family also coasts into every steep descent
         self.foot = getattr(section, "foot", None)

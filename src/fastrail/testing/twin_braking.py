@@ -77,6 +77,54 @@ def brake_caps(vehicle, effective_mass_kg):
     return min(brake, f_reg), p_reg
 
 
+HOLD_MARGIN = 1e-3  # a lowered limit lies this share below the speed the full brake just holds
+
+
+class HeldSection:
+    """A section as the planner sees it where the brake cannot hold the limit on a descent: there the
+    limit is the speed the full brake holds (less HOLD_MARGIN), a limit drop with its own target."""
+
+    def __init__(self, section, limit_x, limit_v):
+        self._section = section
+        self.limit_x_m, self.limit_v_m_s = limit_x, limit_v
+        drops = [i for i in range(1, len(limit_v)) if limit_v[i] < limit_v[i - 1]]
+        self.target_x_m = [limit_x[i] for i in drops] + [float(section.length_m)]
+        self.target_v_m_s = [limit_v[i] for i in drops] + [float(section.target_v_m_s[-1])]
+
+    def __getattr__(self, name):
+        return getattr(self._section, name)
+
+
+def held_section(vehicle, section, q, train):
+    """``section``, or a :class:`HeldSection` where the full brake holds a descent only below its limit.
+
+    Walks every piece where neither the limit nor the gradient changes; on a descent where brake,
+    resistance and gradient leave a net force that speeds the train up at the limit but slows it at
+    rest, the held speed is found by bisection on that net force."""
+    f_cap, p_cap = brake_caps(vehicle, train.effective_mass_kg)
+
+    def net_n(v, grade):
+        cos_g = 1.0 / math.sqrt(1.0 + grade * grade)
+        brake = f_cap if v * f_cap <= p_cap else p_cap / v
+        return q * brake + train.resistance_n(v, cos_g) + train.mass_kg * GRAVITY_M_S2 * grade * cos_g
+
+    starts = sorted({float(x) for x in section.limit_x_m} | {float(x) for x in section.grade_x_m})
+    limit_x, limit_v, changed = [], [], False
+    for x in starts:
+        v = [float(lv) for lx, lv in zip(section.limit_x_m, section.limit_v_m_s) if lx <= x][-1]
+        g = [float(gg) for gx, gg in zip(section.grade_x_m, section.grade) if gx <= x][-1]
+        if g < 0.0 and net_n(v, g) <= 0.0 < net_n(0.0, g):
+            lo, hi = 0.0, v  # net force > 0 at lo, <= 0 at hi
+            while hi - lo > 1e-12:
+                mid = 0.5 * (lo + hi)
+                lo, hi = (mid, hi) if net_n(mid, g) > 0.0 else (lo, mid)
+            v, changed = lo * (1.0 - HOLD_MARGIN), True
+        if not limit_v or v != limit_v[-1]:
+            limit_x.append(x)
+            limit_v.append(v)
+    return HeldSection(section, limit_x, limit_v) if changed else section
+
+
 class BrakingCurves:
     """Every braking target's curve of one section, for one vehicle body and braking factor q."""
 
@@ -140,8 +188,8 @@ class BrakingCurves:
                 f_grad = mass_g * g * cos_g
                 span = p - lo
                 k1 = 2.0 * self.decel_m_s2(math.sqrt(w), f_grad, cos_g)
-                if k1 <= 0.0 and w_floor < 0.0:
-                    weak = True
+                if k1 <= 0.0 and w_floor < 0.0 and (w <= 0.0 or self.decel_m_s2(0.0, f_grad, cos_g) <= 0.0):
+                    weak = True  # no speed the brake holds here; below the curve's, the curve is followed
                     break
                 w2 = max(w + 0.5 * span * k1, 0.0)
                 k2 = 2.0 * self.decel_m_s2(math.sqrt(w2), f_grad, cos_g)
