@@ -28,6 +28,8 @@ from fastrail.track import KMH
 
 from conftest import simple_vehicle
 from electric_cases import electric_vehicle
+from invariants import check_section
+from test_feasible_timetables import electric as probe_electric
 
 DROP = fastrail.Track(stations_m=[0.0, 6000.0],
                       speed_limits=[(0, 2500, 120 * KMH), (2500, 3500, 80 * KMH), (3500, 6000, 120 * KMH)],
@@ -234,6 +236,29 @@ def test_twin_equals_kernel(name, track, kind):
     assert differs >= 2  # the family differs from the curve method's on these lines
 
 
+def test_a_train_at_the_limit_meets_a_descents_coasting_curve_where_it_passes_the_limit():
+    """Found by the feasible-timetable fuzz with the eco default: a 1 m descent of 0.31 % (just steeper
+    than the resistance at 40 km/h) 53 m after departure. Its coasting curve passes the limit on the level
+    just before it; a train holding the limit met it there from below but was judged off it (the
+    on-curve test of a descent's curve took the gap's sign for the descent itself), cruised, met it again
+    at once: zero-length phases to the step cap ("the search failed (status 3)"). Kernel and twin alike."""
+    vehicle = probe_electric(True, 70_000, 50_000, 300_000)
+    track = fastrail.Track(stations_m=[0, 400], speed_limits=[(0, 400, 40 * KMH)], gradients=[(53, 54, -0.0031)],
+                           dwell_s=10.0, return_journey=False)
+    (sec,) = track.sections
+    veh, psec, n = pack_vehicle(vehicle), packed_section(sec, vehicle, "eco"), max_steps_for(sec)
+    for p_va, s_cr in [(0.115, 100.0), (0.115, NO_COAST), (0.1, 200.0)]:
+        rec = np.zeros((L.NREC, n))
+        r = simulate(veh, psec, sec.length_m, p_va, s_cr, 1.0, 0.0, 0.5, n, rec)
+        ref, _ = twin.simulate_reference(vehicle, sec, p_va, s_cr, braking="eco")
+        assert r.status == ref.status == 0 and r.steps == ref.steps
+        assert r.time_s == pytest.approx(ref.time_s, rel=1e-9) and r.cost == pytest.approx(ref.cost, rel=1e-9)
+    journey = fastrail.optimise(vehicle, track, reserve=0.02, n_jobs=1, method="eco")
+    (res,) = journey.sections
+    assert abs(res.time_s - res.target_time_s) <= fastrail.SearchSettings().time_tol_s
+    check_section(vehicle, sec, res, target=res.target_time_s, curves=True)
+
+
 @pytest.mark.parametrize("name", list(VEHICLES))
 def test_without_limit_drops_eco_is_the_curve_method(name):
     """On level track without drops the eco family is the paper's family on the braking curves, bit for bit;
@@ -305,8 +330,6 @@ def test_eco_runs_keep_the_invariants(name, track):
     """Energy balance at the wheel, limits, the stop and the time on the graded shapes, every vehicle
     kind (the hybrid also balances its SOC): coasting into drops and descents and rolling downhill book
     no force and must still close the balance."""
-    from invariants import check_section
-
     vehicle, line = INVARIANT_VEHICLES[name], INVARIANT_TRACKS[track]
     journey = fastrail.optimise(vehicle, line, reserve=0.1, n_jobs=1, method="eco")
     for sec, res in zip(line.sections, journey.sections):

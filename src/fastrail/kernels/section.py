@@ -394,8 +394,10 @@ def simulate_from(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec, star
                 if c_j >= 0:
                     vt2 = tgt_v[c_j] * tgt_v[c_j]
                     if foot[c_j] == 1.0:
-                        # a descent's curve lies below its target speed: the same share of the gap
-                        on_curve = v * v - w_act >= (w_act - vt2) * ON_CURVE_REL_TOL
+                        # a descent's curve lies below its target speed on the descent and above it
+                        # before: the same share of the gap, either side (a train at the limit that met
+                        # the curve where it passes the limit is on it)
+                        on_curve = v * v - w_act >= -abs(w_act - vt2) * ON_CURVE_REL_TOL
                     else:
                         on_curve = v * v - vt2 >= (w_act - vt2) * (1.0 - ON_CURVE_REL_TOL)
                 if on_curve:

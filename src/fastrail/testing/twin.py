@@ -1646,8 +1646,9 @@ class Run:
             return -1, 0.0, False
         x, v_t = self.line.target_x[best_j], self.line.target_v[best_j]
         if self.foot[best_j]:
-            # a descent's curve lies below its target speed: the same share of the gap
-            on_curve = v * v - best_w >= (best_w - v_t * v_t) * CURVE_ON_REL_TOL
+            # a descent's curve lies below its target speed on the descent, above it before: the same
+            # share of the gap either side
+            on_curve = v * v - best_w >= -abs(best_w - v_t * v_t) * CURVE_ON_REL_TOL
         else:
             on_curve = v * v - v_t * v_t >= (best_w - v_t * v_t) * (1.0 - CURVE_ON_REL_TOL)
         if on_curve:
