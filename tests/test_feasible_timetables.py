@@ -4,9 +4,10 @@ Random real-shaped journeys (the distributions of ``bench/feasibility_probe.py``
 apart, limits 40-120 km/h, gradients up to +-40 permille, reserves 2-30 %) over every vehicle kind:
 every refusal is genuinely infeasible (an uphill too steep to start on, a running time below the
 vehicle's own minimum or above the stated maximum, ``solve.journey.slowest_time``), every running
-time is met to the search tolerance, every hybrid journey ends at its starting SOC.
+time is met to the search tolerance, every hybrid journey ends at its starting SOC -- with the paper's
+method and with the eco default.
 
-Profiles: ``FASTRAIL_FUZZ=ci`` (default, ~300 journeys) and ``FASTRAIL_FUZZ=long`` (~2 100).
+Profiles: ``FASTRAIL_FUZZ=ci`` (default, ~300 journeys per method) and ``FASTRAIL_FUZZ=long`` (~2 100).
 """
 
 import dataclasses
@@ -121,14 +122,13 @@ def check_journey(vehicle, track, reserve, method="paper"):
 
 
 KINDS = {"vt642": 60, "vt642-hybrid": 20, "simple": 45, "electric-friction": 45, "electric-regen-only": 45,
-         "battery-electric": 45, "diesel-electric": 45}  # 305 journeys in CI, x 7 (2 135) in the long profile
-ECO_SHARE = 3  # the eco default (two to four searches per subsection) on a third as many journeys in CI
+         "battery-electric": 45, "diesel-electric": 45}  # 305 journeys per method in CI, x 7 in the long profile
 
 
 @pytest.mark.parametrize("method", ["paper", "eco"])
 @pytest.mark.parametrize("kind", list(KINDS))
 def test_every_feasible_timetable_is_met(kind, method):
-    n = KINDS[kind] * (7 if LONG else 1) // (1 if LONG or method == "paper" else ECO_SHARE)
+    n = KINDS[kind] * (7 if LONG else 1)
 
     @settings(max_examples=n, deadline=None, derandomize=not LONG, database=None,
               suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])

@@ -164,8 +164,9 @@ def finite(x):
     return x is None or math.isfinite(x)
 
 
+@pytest.mark.parametrize("method", ["paper", "eco"])
 @given(line=lines(), vehicle=vehicles(), reserve=st.floats(0.0, 1.0), p_va=st.floats(0.05, 1.0))
-def test_pipeline_never_crashes(tmp_path_factory, line, vehicle, reserve, p_va):
+def test_pipeline_never_crashes(tmp_path_factory, method, line, vehicle, reserve, p_va):
     signal.alarm(GUARD_S)
     try:
         try:
@@ -175,20 +176,23 @@ def test_pipeline_never_crashes(tmp_path_factory, line, vehicle, reserve, p_va):
             assert str(exc)  # a message, naming the field
             return
         try:
-            fast = fastrail.time_optimal(veh, trk, method="paper")
-            opt = fastrail.optimise(veh, trk, reserve=reserve, n_jobs=1, method="paper")
-            one = fastrail.evaluate_section(veh, trk, 0, p_va, method="paper")
+            fast = fastrail.time_optimal(veh, trk, method=method)
+            opt = fastrail.optimise(veh, trk, reserve=reserve, n_jobs=1, method=method)
+            one = fastrail.evaluate_section(veh, trk, 0, p_va, method=method)
         except FastrailError as exc:  # e.g. a gradient too steep for this vehicle
-            assert str(exc)
+            # a search that failed inside is a planner bug, never a verdict on the input
+            assert str(exc) and not isinstance(exc, fastrail.SimulationError), str(exc)
             return
-        for sec, f, o in zip(trk.sections, fast.sections, opt.sections):
-            check_section(veh, sec, f)
+        # the eco family runs on the braking curves, but may take the paper's own braking per subsection
+        plans = opt.settings.get("plans", ["paper"] * len(trk.sections))
+        for sec, f, o, plan in zip(trk.sections, fast.sections, opt.sections, plans):
+            check_section(veh, sec, f, curves=method == "eco")
             # the reserve's running time, or the slowest run the searches reach where that is
             # sooner (a subsection too short or too slow to spend the whole reserve)
-            slowest = slowest_time(veh, sec, settings=fastrail.SearchSettings(method="paper"), cap_s=(1 + reserve) * f.time_s)
+            slowest = slowest_time(veh, sec, settings=fastrail.SearchSettings(method=method), cap_s=(1 + reserve) * f.time_s)
             target = (1 + reserve) * f.time_s if slowest is None else min((1 + reserve) * f.time_s, slowest)
-            check_section(veh, sec, o, target=target)
-        check_section(veh, trk.sections[0], one)
+            check_section(veh, sec, o, target=target, curves=plan != "paper")
+        check_section(veh, trk.sections[0], one, curves=method == "eco")
         for j in (fast, opt):
             assert finite(j.fuel_l) and math.isfinite(j.time_s) and math.isfinite(j.energy_kwh)
         path = tmp_path_factory.mktemp("fuzz") / "r.h5"
