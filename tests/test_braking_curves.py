@@ -404,6 +404,28 @@ def test_a_limit_drop_on_a_descent_the_brake_cannot_hold_at_the_drop_is_met():
         check_section(REGEN_ONLY, sec, res, target=res.target_time_s, curves=method == "eco")
 
 
+@pytest.mark.parametrize("descent_end_m", [7100.0, 7120.0, 7150.0])
+def test_braking_across_the_end_of_a_descent_stays_within_the_brake(descent_end_m):
+    """Found by the long pipeline fuzz: braking along the stop's curve in a step that crosses the end of a
+    3.125 % descent, the chord to the curve point at the step end averaged the descent's slope of the curve
+    with the level's and asked 1.6 % more than the VT642's full brake on the descent part. The phase now
+    ends on the curve where the gradient changes. Kernel and twin alike."""
+    vehicle = fastrail.load_vehicle("vt642")
+    track = fastrail.Track(stations_m=[0, 7200], speed_limits=[(0, 7200, 50 * KMH)],
+                           gradients=[(2000, descent_end_m, -0.03125)], return_journey=False)
+    (sec,) = track.sections
+    for method, braking in (("eco", None), ("paper", "curve")):
+        (res,) = fastrail.time_optimal(vehicle, track, method=method, braking=braking).sections
+        check_section(vehicle, sec, res, curves=True)
+    veh, n = pack_vehicle(vehicle), max_steps_for(sec)
+    rec = np.zeros((L.NREC, n))
+    r = simulate(veh, packed_section(sec, vehicle, "curve"), sec.length_m, 1.0, NO_COAST, 1.0, 0.0, 0.5, n, rec)
+    ref, _ = twin.simulate_reference(vehicle, sec, 1.0, NO_COAST, braking="curve")
+    assert r.status == ref.status == 0 and r.steps == ref.steps
+    for name in ("time_s", "cost", "braking_work_j", "s_end_m"):
+        assert getattr(r, name) == pytest.approx(getattr(ref, name), rel=1e-9, abs=1e-9), name
+
+
 def test_the_curves_follow_q_and_the_vehicle():
     """The curves depend on q (Hybrid 2's search varies it inside compiled code) and on the vehicle's body:
     a run rebuilds them where its q or body differs from the build's, so every run equals one on a section

@@ -477,6 +477,15 @@ def simulate_from(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec, star
                     if on_curve:
                         d_act = curve_chord(s, v, tau_rem, tgt_x[j_act], tgt_v[j_act], cw, int(coff[j_act]),
                                             int(cn[j_act]), c_h, c_inv_h)
+                        if i_grd + 1 < n_grd:
+                            # a chord across a gradient change averages the two pieces' slopes of the
+                            # curve: on the piece that slows the train less it would brake beyond the
+                            # brake. The phase ends on the curve at the change instead (EV_PIECE).
+                            x_g = grd_x[i_grd + 1]
+                            if (EPS_X < x_g - s and x_g < tgt_x[j_act]
+                                    and v * tau_rem - 0.5 * d_act * tau_rem * tau_rem > x_g - s):
+                                w_g = curve_w(x_g, tgt_x[j_act], cw, int(coff[j_act]), int(cn[j_act]), c_inv_h)
+                                d_act = (v * v - w_g) / (2.0 * (x_g - s))
                     elif final_crawl:
                         d_act = (v * v - vt2) / (2.0 * (tgt_x[j_act] - s))
                 if j_act < 0 or not (on_curve or final_crawl):

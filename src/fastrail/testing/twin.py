@@ -1627,7 +1627,15 @@ class Run:
         x, v_t = self.line.target_x[best_j], self.line.target_v[best_j]
         on_curve = v * v - v_t * v_t >= (best_w - v_t * v_t) * (1.0 - CURVE_ON_REL_TOL)
         if on_curve:
-            return best_j, self.curves.chord_decel_m_s2(best_j, s, v, time_left_s, x, v_t), True
+            d = self.curves.chord_decel_m_s2(best_j, s, v, time_left_s, x, v_t)
+            line = self.line
+            if line.i_grade + 1 < len(line.grade_x):
+                # a chord across a gradient change would brake beyond the brake on the piece that
+                # slows the train less: end the phase on the curve at the change instead
+                x_g = line.grade_x[line.i_grade + 1]
+                if EPS_X < x_g - s and x_g < x and v * time_left_s - 0.5 * d * time_left_s * time_left_s > x_g - s:
+                    d = (v * v - self.curves.w_at(best_j, x, x_g)) / (2.0 * (x_g - s))
+            return best_j, d, True
         if best_j == self.line.stop_index and x - s < FINAL_CRAWL_M:
             return best_j, (v * v - v_t * v_t) / (2.0 * (x - s)), False
         return best_j, 0.0, False
