@@ -259,6 +259,33 @@ def test_a_train_at_the_limit_meets_a_descents_coasting_curve_where_it_passes_th
     check_section(vehicle, sec, res, target=res.target_time_s, curves=True)
 
 
+def test_off_the_braking_curve_at_a_drop_on_a_descent_the_eco_family_rolls():
+    """Found by the long pipeline fuzz: braking into a 10 km/h limit drop half way down a 3.125 % descent, at a
+    hold speed below it (p_va = 0.05: 6 km/h), the phase after the drop cruised down to the hold speed at the
+    comfort limit, 3 % beyond the VT642's full brake on the descent; the eco family's rule (never brake to
+    hold a speed below the limit) was looked at before the braking decision that ended the braking. Now it
+    rolls there too. On 817c154 too; kernel and twin alike."""
+    vehicle = fastrail.load_vehicle("vt642")
+    # the fuzzed line as it was found (a rounded copy of its subsection ends the braking step elsewhere)
+    stations = [0.0, 101.0, 1101.0, 2444.0, 5777.0, 10673.0, 17244.0, 24559.0, 36742.0, 49459.0, 64154.0]
+    track = fastrail.Track(stations_m=stations,
+                           speed_limits=[(0.0, 32988.186895978724, 10 * KMH),
+                                         (32988.186895978724, 64154.0, 8.883273139578181)],
+                           gradients=[(32932.0, 40932.0, 0.03125)], return_journey=True)
+    # station 8 -> station 7: down the 3.125 % to the drop 3754 m from the start
+    (sec,) = [x for x in track.sections if (x.origin, x.destination) == ("station 8", "station 7")]
+    cap = vehicle.brake_decel_m_s2 * vehicle.rot_factor * vehicle.mass_kg
+    veh, psec, n = pack_vehicle(vehicle), packed_section(sec, vehicle, "eco"), max_steps_for(sec)
+    rec = np.zeros((L.NREC, n))
+    r = simulate(veh, psec, sec.length_m, 0.05, 11740.1, 1.0, 0.0, 0.5, n, rec)
+    ref, _ = twin.simulate_reference(vehicle, sec, 0.05, 11740.1, braking="eco")
+    assert r.status == ref.status == 0 and r.steps == ref.steps
+    assert r.time_s == pytest.approx(ref.time_s, rel=1e-9) and r.cost == pytest.approx(ref.cost, rel=1e-9)
+    s_next = np.append(rec[L.REC_S, 1:r.steps], r.s_end_m)
+    braking = rec[L.REC_F_BRAKE, :r.steps][s_next < sec.length_m - 1.0]
+    assert braking.max() <= cap * (1 + 1e-6)
+
+
 @pytest.mark.parametrize("name", list(VEHICLES))
 def test_without_limit_drops_eco_is_the_curve_method(name):
     """On level track without drops the eco family is the paper's family on the braking curves, bit for bit;

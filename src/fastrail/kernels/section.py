@@ -491,6 +491,12 @@ def simulate_from(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec, star
                 if j_act < 0 or not (on_curve or final_crawl):
                     regime = CRUISE if s <= s_cr else COAST
                     decided = decided or s > s_cr
+                    if eco and regime == CRUISE and (v > vcap + EPS_V or (f_res + f_grad < 0.0 and v >= vcap - EPS_V)):
+                        # off the braking curve at a limit drop above the hold speed, or on a descent: the
+                        # eco family rolls freely here too (a cruise would brake down to the hold speed at
+                        # the comfort limit, beyond the brake on a steep descent)
+                        floating = True
+                        regime = COAST
             elif regime == BRAKE:
                 for j in range(i_tgt, n_tgt):
                     dx = tgt_x[j] - s

@@ -1858,6 +1858,8 @@ class Run:
                                and self.line.target_x[target_j] - self.s_m < FINAL_CRAWL_M)
                 if target_j < 0 or not (on_curve or final_crawl):
                     self.regime = self.cruise_or_coast()
+                    if self.coast is not None and not self.coasting_in:
+                        self.update_floating(v_cap)  # off the curve above the hold speed: the eco family rolls
             elif self.regime == BRAKE:
                 target_j, brake_decel = self.active_braking_target()
                 # keep braking only while on a braking curve (T3 once off it, e.g. a limit
