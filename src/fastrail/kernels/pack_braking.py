@@ -127,6 +127,8 @@ def held_section(section, vehicle, q=1.0):
     gives. ``section`` itself where nothing is lowered (a friction brake holds every gradient of
     the fuzzed lines); a descent the brake cannot hold at any speed is left to the curve build, which
     names it."""
+    if not np.any(section.grade < 0.0):
+        return section
     a_cap, f_cap, p_cap = brake_law(vehicle)
     body = pack_vehicle(vehicle).body
     f_full = min(a_cap * body.rot_factor * body.mass_kg, f_cap)
@@ -138,8 +140,6 @@ def held_section(section, vehicle, q=1.0):
         return (q * f_b + body.res_const_n * cos_g + body.res_linear_n_s_m * v + body.res_quad_n_s2_m2 * v * v
                 + body.mass_kg * body.gravity_m_s2 * grade * cos_g)
 
-    if not np.any(section.grade < 0.0):
-        return section
     xs = np.union1d(section.limit_x_m, section.grade_x_m)
     lim = section.limit_v_m_s[np.searchsorted(section.limit_x_m, xs, side="right") - 1]
     grade = section.grade[np.searchsorted(section.grade_x_m, xs, side="right") - 1]

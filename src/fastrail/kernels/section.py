@@ -151,6 +151,14 @@ EV_HOLD = 9  # eco family: a train rolling freely above the hold speed is back a
 
 
 @jit_inline
+def starts_floating(v, vcap, a_free):
+    """Whether a cruise of the eco family rolls freely instead (it never brakes to hold a speed below
+    the limit): it runs above the hold speed ``vcap``, or it is at it where the track speeds the train
+    up (``a_free`` > 0, a descent steeper than the coasting equilibrium)."""
+    return v > vcap + EPS_V or (a_free > 0.0 and v >= vcap - EPS_V)
+
+
+@jit_inline
 def _curve_crossing(s, v, a, b, xj, vj, tau_max):
     """Time at which a phase (s, v, a) meets the braking curve of target (xj, vj) before
     ``tau_max``, or inf.
@@ -421,7 +429,7 @@ def simulate_from(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec, star
                     elif a_free <= 0.0 and v <= vcap + EPS_V:
                         floating = False
                         regime = CRUISE
-                elif regime == CRUISE and (v > vcap + EPS_V or (a_free > 0.0 and v >= vcap - EPS_V)):
+                elif regime == CRUISE and starts_floating(v, vcap, a_free):
                     floating = True
                     regime = COAST
             # a coast that would fall below the crawl speed holds it with traction instead (continuous
@@ -491,7 +499,7 @@ def simulate_from(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec, star
                 if j_act < 0 or not (on_curve or final_crawl):
                     regime = CRUISE if s <= s_cr else COAST
                     decided = decided or s > s_cr
-                    if eco and regime == CRUISE and (v > vcap + EPS_V or (f_res + f_grad < 0.0 and v >= vcap - EPS_V)):
+                    if eco and regime == CRUISE and starts_floating(v, vcap, -(f_res + f_grad) * inv_meff):
                         # off the braking curve at a limit drop above the hold speed, or on a descent: the
                         # eco family rolls freely here too (a cruise would brake down to the hold speed at
                         # the comfort limit, beyond the brake on a steep descent)
