@@ -19,9 +19,9 @@ train reaches at the end of the step (:func:`curve_chord`): on the curve at ever
 Two solutions of the same ODE never cross, so the lowest curve ahead stays lowest until its target
 (the same rule as the paper's largest chord deceleration).
 
-The packed section of the method is a ``kernels.section_records.CurveSection`` (``kernels.pack_braking``):
-:func:`section_parts` / :func:`curve_parts` read any section record, and ``uses_curves`` is a
-compile-time constant of its class, so the paper's loop carries no curve code. The curves depend on q
+The packed section of the method (and of the eco family) is a ``kernels.section_records.CurveSection``
+(``kernels.pack_braking``): :func:`section_parts` / :func:`curve_parts` read any section record, and
+``uses_curves`` is a compile-time constant of its class, so the paper's loop carries no curve code. The curves depend on q
 and the vehicle's mass and resistance: :func:`ensure_curves` rebuilds them in place when these change (the
 braking-force search of Hybrid 2), else does nothing.
 """
@@ -32,7 +32,7 @@ import numpy as np
 from numba.extending import overload
 
 from ._jit import jit, jit_inline
-from .section_records import METHOD_CURVE, METHOD_ECO, METHOD_PAPER, method_of_type, uses_curves
+from .section_records import is_curve_type, uses_curves
 
 CURVE_STEP_M = 1.0  # grid of the curves [m]: cell error of the linear-in-v^2 representation < 1e-6 relative
 NO_CURVE_W = 1e300  # v^2 "above every curve": before a curve's start (the train never runs that fast)
@@ -70,9 +70,9 @@ def curve_parts(sec):
 
 @overload(curve_parts, inline="always")
 def _curve_parts_compiled(sec):
-    if method_of_type(sec) in (METHOD_CURVE, METHOD_ECO):
+    if is_curve_type(sec) is True:
         return lambda sec: (sec.curve_w, sec.curve_offset, sec.curve_nodes, sec.curve_law)
-    if method_of_type(sec) == METHOD_PAPER:
+    if is_curve_type(sec) is False:
         return lambda sec: (sec.v_start_m_s, sec.v_start_m_s, sec.v_start_m_s, sec.v_start_m_s)
 
 

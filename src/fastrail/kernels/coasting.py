@@ -24,10 +24,10 @@ above one cannot coast along it, and its first node, where a steep descent ends 
 eco family's other rule, rolling freely where holding the speed would need the brake, lives in the
 step loop (``kernels.section``, ``floating``).
 
-The eco section (``kernels.section_records.EcoSection``) is the curve section plus the coasting
-curves, with offsets of their own (``coast_offset``: every target's reaches the section start).
-:func:`uses_coast` is a compile-time constant of the record class, so the paper's and the curve
-method's loops carry no coasting code. The curves depend on the body only
+The eco section is a ``kernels.section_records.CurveSection`` with the coasting curves filled in,
+with offsets of their own (``coast_offset``: every target's reaches the section start). The curve
+method's section is the same record with ``method`` METHOD_CURVE and no coasting curves:
+:func:`uses_coast` is a run-time flag of the one curve loop (and a compile-time False in the paper's). The curves depend on the body only
 (mass, resistance): :func:`ensure_coast` rebuilds them in place when that changes.
 """
 
@@ -38,7 +38,7 @@ from numba.extending import overload
 
 from ._jit import jit, jit_inline
 from .braking import BUILD_OK, LAW_STEP, LAW_V_TOP, integrate_curve, section_parts
-from .section_records import METHOD_ECO, method_of_type, uses_coast
+from .section_records import METHOD_ECO, is_curve_type, uses_coast, uses_curves
 
 # a descent's coasting curve ends where it falls below this speed [m/s] (as slow as a coasting train may run)
 V_FLOOR_M_S = 1.0
@@ -83,18 +83,18 @@ def descent_feet(sec, length_m, mass_g, rc, rl, rq, v_max):
 
 
 def coast_parts(sec):
-    """(w, nodes, offsets, foot flags) of an eco section's coasting curves; placeholders (never read)
-    otherwise."""
-    if uses_coast(sec):
+    """(w, nodes, offsets, foot flags) of a curve section's coasting curves (the curve method's: no
+    curves, no feet); placeholders (never read) for the paper's section."""
+    if uses_curves(sec):
         return sec.coast_w, sec.coast_nodes, sec.coast_offset, sec.coast_foot
     return sec.v_start_m_s, sec.v_start_m_s, sec.v_start_m_s, sec.v_start_m_s
 
 
 @overload(coast_parts, inline="always")
 def _coast_parts_compiled(sec):
-    if method_of_type(sec) == METHOD_ECO:
+    if is_curve_type(sec) is True:
         return lambda sec: (sec.coast_w, sec.coast_nodes, sec.coast_offset, sec.coast_foot)
-    if method_of_type(sec) is not None:
+    if is_curve_type(sec) is False:
         return lambda sec: (sec.v_start_m_s, sec.v_start_m_s, sec.v_start_m_s, sec.v_start_m_s)
 
 
@@ -130,7 +130,7 @@ def build_coast_curves(sec, meff, mass_g, rc, rl, rq):
 
 def ensure_coast(sec, meff, mass_g, rc, rl, rq):
     """The coasting curves for this body, rebuilt only where the key differs (nothing to do for a
-    section without coasting curves; the compiled version is typed per section tuple)."""
+    section without coasting curves: the paper's, known at compile time, or the curve method's)."""
     if not uses_coast(sec):
         return BUILD_OK
     return _ensure_coast(sec, meff, mass_g, rc, rl, rq)
@@ -147,6 +147,14 @@ def _ensure_coast(sec, meff, mass_g, rc, rl, rq):
 
 @overload(ensure_coast, inline="always")
 def _ensure_coast_compiled(sec, meff, mass_g, rc, rl, rq):
-    if method_of_type(sec) == METHOD_ECO:
-        return lambda sec, meff, mass_g, rc, rl, rq: _ensure_coast(sec, meff, mass_g, rc, rl, rq)
-    return lambda sec, meff, mass_g, rc, rl, rq: BUILD_OK
+    if is_curve_type(sec) is True:
+        return lambda sec, meff, mass_g, rc, rl, rq: _ensure_coast_if_eco(sec, meff, mass_g, rc, rl, rq)
+    if is_curve_type(sec) is False:
+        return lambda sec, meff, mass_g, rc, rl, rq: BUILD_OK
+
+
+@jit_inline
+def _ensure_coast_if_eco(sec, meff, mass_g, rc, rl, rq):
+    if sec.method[0] != METHOD_ECO:
+        return BUILD_OK
+    return _ensure_coast(sec, meff, mass_g, rc, rl, rq)

@@ -37,7 +37,7 @@ from .braking import (
 )
 from .coasting import N_COAST_KEY, build_coast_curves, descent_feet
 from .pack import pack_section, pack_vehicle
-from .section_records import CurveSection, EcoSection
+from .section_records import METHOD_CURVE, METHOD_ECO, CurveSection
 
 BRAKING_METHODS = ("paper", "curve")
 HOLD_MARGIN = 1e-3  # a lowered limit lies this share below the speed the full brake just holds
@@ -103,7 +103,10 @@ def packed_section(section, vehicle, braking="paper", q=1.0):
     law = np.full(N_LAW, np.nan)
     law[LAW_DECEL_CAP], law[LAW_F_CAP], law[LAW_P_CAP], law[LAW_STEP] = a_cap, f_cap, p_cap, h
     law[LAW_V_TOP] = max(float(np.max(base[1])), float(base[6][0]))
-    sec = CurveSection(*base, np.zeros(int(offsets[-1])), offsets, np.zeros(tgt_x.shape[0]), law)
+    n_tgt = tgt_x.shape[0]
+    # the curve method's coasting entries: no curves (every node count 0), no feet
+    sec = CurveSection(*base, np.zeros(int(offsets[-1])), offsets, np.zeros(n_tgt), law, np.zeros(1), np.zeros(n_tgt),
+                       np.full(N_COAST_KEY, np.nan), np.zeros(n_tgt + 1), foot, np.array([float(METHOD_CURVE)]))
     status = build_curves(sec, float(q), body.rot_factor * body.mass_kg, body.mass_kg * body.gravity_m_s2,
                           body.res_const_n, body.res_linear_n_s_m, body.res_quad_n_s2_m2)
     if status != BUILD_OK:
@@ -112,7 +115,8 @@ def packed_section(section, vehicle, braking="paper", q=1.0):
     if braking in ECO_KINDS:
         key = np.full(N_COAST_KEY, np.nan)
         coast_offsets = np.concatenate([[0], np.cumsum(full)]).astype(np.float64)
-        sec = EcoSection(*sec, np.zeros(int(coast_offsets[-1])), np.zeros(tgt_x.shape[0]), key, coast_offsets, foot)
+        sec = sec._replace(coast_w=np.zeros(int(coast_offsets[-1])), coast_key=key, coast_offset=coast_offsets,
+                           method=np.array([float(METHOD_ECO)]))
         build_coast_curves(sec, body.rot_factor * body.mass_kg, body.mass_kg * body.gravity_m_s2, body.res_const_n,
                            body.res_linear_n_s_m, body.res_quad_n_s2_m2)
     return sec

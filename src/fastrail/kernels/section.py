@@ -234,8 +234,8 @@ def simulate_from(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec, star
     if curve and ensure_curves(sec, q, meff, body.mass_kg * body.gravity_m_s2, body.res_const_n,
                                body.res_linear_n_s_m, body.res_quad_n_s2_m2) != 0:
         return RunTotals(BRAKE_WEAK, 0.0, 0.0, 0.0, 0.0, 0, 0.0, soc0, 0.0)
-    # eco family (kernels.coasting): coast along a limit drop's coasting curve into the drop; a
-    # compile-time constant of the section type, like ``curve``
+    # eco family (kernels.coasting): coast along a limit drop's coasting curve into the drop; False at
+    # compile time for the paper's section type, a run-time flag of the curve type (curve method or eco)
     eco = uses_coast(sec)
     ow, on_, ooff, foot = coast_parts(sec)
     if eco:

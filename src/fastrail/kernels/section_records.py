@@ -1,11 +1,15 @@
-"""Packed sections, one record class per planning method: the class tells the kernels which loop to compile.
+"""Packed sections, one record class per step loop: the class tells the kernels which loop to compile.
 
-A packed section is the paper's seven arrays (:class:`PaperSection`); the ``"curve"`` braking method
-adds the braking-curve tables of ``kernels.braking`` (:class:`CurveSection`), the eco regime family
-also the coasting curves of ``kernels.coasting`` (:class:`EcoSection`). As with the vehicle records
-(``kernels.families``), Numba compiles one version of every kernel per record class, and
-:func:`section_method` maps the class to a constant folded at compile time, so the paper's loop
-carries no curve code. Every array is float64 (offsets and node counts too: one array type).
+A packed section is the paper's seven arrays (:class:`PaperSection`) or, for the ``"curve"`` braking
+method and the eco regime family, those plus the braking-curve tables of ``kernels.braking``, the
+coasting curves of ``kernels.coasting`` and a ``method`` entry (:class:`CurveSection`). As with the
+vehicle records (``kernels.families``), Numba compiles one version of every kernel per record class:
+whether a section uses curves at all is a constant folded at compile time (:func:`uses_curves`), so the
+paper's loop carries no curve code (a run-time flag there cost the paper's step ~10 %, measured), while
+the eco family's rules are a run-time flag of the one curve loop (:func:`uses_coast`): the curve method
+and the eco family share one compiled stack, which halves what an eco journey compiles (it runs both).
+The curve method's section holds coasting placeholders (no curves, no feet), never read. Every array
+is float64 (offsets, node counts and the method too: one array type).
 """
 
 from collections import namedtuple
@@ -17,53 +21,51 @@ CURVE_ARRAYS = ("curve_w", "curve_offset", "curve_nodes", "curve_law")
 COAST_ARRAYS = ("coast_w", "coast_nodes", "coast_key", "coast_offset", "coast_foot")
 
 PaperSection = namedtuple("PaperSection", PAPER_ARRAYS)
-CurveSection = namedtuple("CurveSection", PAPER_ARRAYS + CURVE_ARRAYS)
-EcoSection = namedtuple("EcoSection", PAPER_ARRAYS + CURVE_ARRAYS + COAST_ARRAYS)
+CurveSection = namedtuple("CurveSection", PAPER_ARRAYS + CURVE_ARRAYS + COAST_ARRAYS + ("method",))
 
 METHOD_PAPER, METHOD_CURVE, METHOD_ECO = 0, 1, 2
-_METHOD = {PaperSection: METHOD_PAPER, CurveSection: METHOD_CURVE, EcoSection: METHOD_ECO}
+_RECORDS = (PaperSection, CurveSection)
 
 
 def section_method(sec):
-    """The method constant of a packed section (in Python and, as a compile-time constant, in kernels)."""
-    try:
-        return _METHOD[type(sec)]
-    except KeyError:
-        raise TypeError(f"not a packed section record: {type(sec).__name__} (kernels.pack.pack_section, "
-                        "kernels.pack_braking.packed_section)") from None
+    """The method constant of a packed section: METHOD_PAPER, METHOD_CURVE or METHOD_ECO."""
+    if type(sec) is PaperSection:
+        return METHOD_PAPER
+    if type(sec) is CurveSection:
+        return int(sec.method[0])
+    raise TypeError(f"not a packed section record: {type(sec).__name__} (kernels.pack.pack_section, "
+                    "kernels.pack_braking.packed_section)")
 
 
-def method_of_type(sec_type):
-    """The method constant of a Numba section type (for overloads, at typing time), None if not a record."""
-    return _METHOD.get(getattr(sec_type, "instance_class", None))
+def is_curve_type(sec_type):
+    """For overloads, at typing time: True for a Numba :class:`CurveSection` type, False for a
+    :class:`PaperSection` one, None for anything else."""
+    cls = getattr(sec_type, "instance_class", None)
+    return None if cls not in _RECORDS else cls is CurveSection
 
 
-@overload(section_method, inline="always")
-def _section_method_compiled(sec):
-    method = method_of_type(sec)
-    if method is not None:
-        return lambda sec: method
+def uses_curves(sec):
+    """True for a section of the curve method or the eco family (a compile-time constant in kernels)."""
+    return section_method(sec) != METHOD_PAPER
 
 
-def _method_flag(name, doc, holds):
-    """A predicate on the section's method, folded to a constant in kernels."""
-
-    def flag(sec):
-        return holds(section_method(sec))
-
-    flag.__name__ = flag.__qualname__ = name
-    flag.__doc__ = doc
-
-    @overload(flag, inline="always")
-    def _compiled(sec):
-        method = method_of_type(sec)
-        if method is not None:
-            value = holds(method)
-            return lambda sec: value
-
-    return flag
+@overload(uses_curves, inline="always")
+def _uses_curves_compiled(sec):
+    curves = is_curve_type(sec)
+    if curves is not None:
+        return lambda sec: curves
 
 
-uses_curves = _method_flag("uses_curves", "True for a section of the curve method or the eco family.",
-                           lambda m: m != METHOD_PAPER)
-uses_coast = _method_flag("uses_coast", "True for a section of the eco family.", lambda m: m == METHOD_ECO)
+def uses_coast(sec):
+    """True for a section of the eco family (in kernels: False at compile time for the paper's record,
+    a run-time read of ``method`` for the curve record)."""
+    return section_method(sec) == METHOD_ECO
+
+
+@overload(uses_coast, inline="always")
+def _uses_coast_compiled(sec):
+    curves = is_curve_type(sec)
+    if curves is True:
+        return lambda sec: sec.method[0] == METHOD_ECO
+    if curves is False:
+        return lambda sec: False
