@@ -67,18 +67,21 @@ def diesel_half(jobs, reference):
     return out
 
 
-def hybrid_half(jobs, own_step_loop_first=False):
+def hybrid_half(jobs, compile_ahead=False):
     """The hybrid's runs: Table II's hybrid rows, its optimal time allocation and the ECMS rows.
 
     The hybrid's running times come from the diesel's step loop (``kernels.families.timing_record``),
-    so most hybrid runs need diesel kernels too. ``own_step_loop_first``: compile the hybrid's step
-    loop, which needs none, before anything else, so that a diesel half running at the same time has
-    put the diesel's step loop into the cache by the time this half asks for it."""
+    so most hybrid runs need diesel kernels too. ``compile_ahead``: first compile what needs none of the
+    diesel's paper kernels, which a diesel half running at the same time compiles meanwhile: the diesel's
+    braking-curve step loop (its half's last runs, the eco row, then load it from the cache instead of
+    compiling it there) and the hybrid's own step loop; by then the diesel's step loop is in the cache
+    for the hybrid's running times."""
     from ..solve.allocation import allocate_time
     from ..solve.api import evaluate_section, optimise, time_optimal
 
-    _, hybrid, track = _inputs()
-    if own_step_loop_first:
+    diesel, hybrid, track = _inputs()
+    if compile_ahead:
+        evaluate_section(diesel, track, 0, 1.0, method="eco")
         evaluate_section(hybrid, track, 0, 1.0, method="paper")
     out = {"fastest": time_optimal(hybrid, track, method="paper"),
            "hybrid_1": optimise(hybrid, track, reserve=RESERVE, n_jobs=jobs, settings=PAPER),
@@ -138,6 +141,6 @@ def paper_runs(jobs=2, reference=True, split=None):
 
 
 def _half(which, jobs, reference):
-    # the hybrid's own step loop first: in two processes it compiles while the other compiles the diesel's
-    # (one after the other it costs one extra run of a subsection)
-    return diesel_half(jobs, reference) if which == "diesel" else hybrid_half(jobs, own_step_loop_first=True)
+    # step loops the diesel's paper kernels are not needed for first: in two processes they compile while the
+    # other compiles those (one after the other it costs two extra runs of a subsection)
+    return diesel_half(jobs, reference) if which == "diesel" else hybrid_half(jobs, compile_ahead=True)
