@@ -89,5 +89,7 @@ jit = numba.njit(cache=True, fastmath=False, error_model="numpy", boundscheck=BO
 # instead of once per call site. Copying all of them made the step loop's IR so long that its SSA
 # reconstruction, typing and lowering took most of a first run (cold bench_interface: 234 s, now
 # 128 s) at the same ns per step; copying none was 92 s but ~10 % slower steps (diesel, hybrid).
+# Also copied: the private search steps of kernels.search that only call the step loop -- every compiled
+# function that calls it links a copy of the step loop and emits its machine code again (~0.6 s each).
 jit_inline = numba.njit(cache=True, fastmath=False, error_model="numpy", boundscheck=BOUNDSCHECK, nogil=True,
                         inline="always")

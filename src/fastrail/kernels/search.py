@@ -95,7 +95,7 @@ def solve_cruise_end(veh, sec, length, p_va, q, target_t, lim, x=0.0, soc0=0.5):
                               int(2), at_lo, trial)
 
 
-@jit
+@jit_inline
 def _bisect_cruise_end(veh, sec, length, p_va, q, target_t, lim, x, soc0, lo, hi, t_lo, cost_lo, n, at_lo, trial):
     """``solve_cruise_end``'s bisection on [lo, hi] (the time at ``lo`` is ``t_lo`` >= the target, with
     ``cost_lo`` and its state in ``at_lo``; at ``hi`` <= the target) after ``n`` runs."""
@@ -162,19 +162,19 @@ def solve_cruise_end_within(veh, sec, length, p_va, q, target_t, lim, x, soc0, s
     return CruiseEnd(ce.status, ce.s_cr_m, ce.time_s, ce.cost, ce.simulations + n)
 
 
-@jit
+@jit_inline
 def _no_coast_time(veh, sec, length, p_va, q, max_steps):
     r = run(veh, sec, length, p_va, length, q, 0.0, 0.5, max_steps)
     return r.status, r.time_s
 
 
-@jit
+@jit_inline
 def _coast_at_once_time(veh, sec, length, p_va, q, max_steps):
     r = run(veh, sec, length, p_va, 0.0, q, 0.0, 0.5, max_steps)
     return r.status, r.time_s
 
 
-@jit
+@jit_inline
 def _bisect_p(veh, sec, length, q, target_t, max_steps, lo, hi, coast, p_tol, max_iter):
     """p_va in [lo, hi] where the (no-coast or coast-at-once) time crosses ``target_t``.
 
@@ -296,7 +296,7 @@ def balance_soc(veh, sec, length, p_va, s_cr, q, soc0, lim, soc_goal=-1.0):
     return _balance_between(veh, sec, length, p_va, s_cr, q, soc0, lim, goal, lo, f_lo, hi, f_hi, r, n)
 
 
-@jit
+@jit_inline
 def _balance_between(veh, sec, length, p_va, s_cr, q, soc0, lim, goal, lo, f_lo, hi, f_hi, r, n):
     """``balance_soc``'s root search on a bracket [lo, hi] of x with f = SOC(end) - goal > 0 at lo
     and < 0 at hi, after ``n`` simulations (``r``: the last)."""
@@ -647,7 +647,7 @@ def optimise_section(veh, sec, length, q, target_t, soc0, balance, lim, soc_goal
 X_MARGIN = 0.02  # [-] the x bracket beyond its neighbours' x (x need not be monotone in p_va)
 
 
-@jit
+@jit_inline
 def _fuel_between(veh, sec, length, p, q, target_t, soc0, balance, lim, soc_goal, left, right):
     """``fuel_at`` at p between two evaluated neighbours (``Evaluation``s; cost inf: failed or none
     yet): s_cr falls as p_va grows, so the left one's cruise end bounds p's from above and the right
@@ -760,7 +760,7 @@ def _section_cost(r):
     return r.cost if r.status == SEARCH_OK else math.inf
 
 
-@jit
+@jit_inline
 def _hybrid_1_at(veh, sec, length, q, target_t, soc0, lim, soc_goal, fallback):
     # fallback None: a compile-time choice (Numba prunes a branch on an argument typed None), so a
     # caller that never needs the fallbacks never compiles them
