@@ -192,10 +192,26 @@ def build_curves(sec, q, meff, mass_g, rc, rl, rq):
     return int(law[ERR_STATUS])
 
 
-@jit_inline
 def ensure_curves(sec, q, meff, mass_g, rc, rl, rq):
-    """The curves for this q and body, rebuilt only where the key differs. Returns the build status."""
-    law = curve_parts(sec)[3]
+    """The curves for this q and body, rebuilt only where the key differs. Returns the build status
+    (BUILD_OK for the paper's section, which has none: in kernels a constant, so its loop does not
+    compile the curve builder)."""
+    if not uses_curves(sec):
+        return BUILD_OK
+    return _ensure_curves(sec, q, meff, mass_g, rc, rl, rq)
+
+
+@overload(ensure_curves, inline="always")
+def _ensure_curves_compiled(sec, q, meff, mass_g, rc, rl, rq):
+    if is_curve_type(sec) is True:
+        return lambda sec, q, meff, mass_g, rc, rl, rq: _ensure_curves(sec, q, meff, mass_g, rc, rl, rq)
+    if is_curve_type(sec) is False:
+        return lambda sec, q, meff, mass_g, rc, rl, rq: BUILD_OK
+
+
+@jit_inline
+def _ensure_curves(sec, q, meff, mass_g, rc, rl, rq):
+    law = sec.curve_law
     if (law[KEY_Q] == q and law[KEY_MEFF] == meff and law[KEY_MASS_G] == mass_g and law[KEY_RC] == rc
             and law[KEY_RL] == rl and law[KEY_RQ] == rq):
         return int(law[ERR_STATUS])

@@ -238,9 +238,8 @@ def simulate_from(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec, star
     # compile time for the paper's section type, a run-time flag of the curve type (curve method or eco)
     eco = uses_coast(sec)
     ow, on_, ooff, foot = coast_parts(sec)
-    if eco:
-        ensure_coast(sec, meff, body.mass_kg * body.gravity_m_s2, body.res_const_n, body.res_linear_n_s_m,
-                     body.res_quad_n_s2_m2)
+    ensure_coast(sec, meff, body.mass_kg * body.gravity_m_s2, body.res_const_n, body.res_linear_n_s_m,
+                 body.res_quad_n_s2_m2)
     coasting_in = False  # coasting along a coasting curve (regime COAST) until its drop
     floating = False  # eco: rolling freely (regime COAST) where holding the speed would need the brake
     v_d = p_va * body.speed_max_m_s
