@@ -52,10 +52,13 @@ def test_explicit_cases_and_resume_skips_done(tmp_path, vt642):
         fastrail.sweep(vt642, LINE, cases, store=store, n_jobs=1, resume=False, settings=PAPER)
 
 
-_KILLED = textwrap.dedent("""
+# enough cases that the sweep is still running when the test kills it: warm, a case takes ~8 ms here,
+# and 40 of them ended between two looks at the store (the store read 0 rows, then all 40)
+N_KILLED = 160
+_KILLED = textwrap.dedent(f"""
     import fastrail, sys
     line = fastrail.Track(stations_m=[0.0, 2500.0, 6000.0], speed_limits=[(0.0, 6000.0, 25.0)], dwell_s=20.0)
-    grid = {"reserve": [0.02 * k for k in range(1, 41)]}
+    grid = {{"reserve": [0.005 * k for k in range(1, {N_KILLED + 1})]}}
     fastrail.sweep("vt642", line, grid, store=sys.argv[1], n_jobs=1, batch_size=1, progress=False,
                    settings=fastrail.SearchSettings(method="paper"))
 """)
@@ -67,7 +70,7 @@ def test_killed_sweep_loses_nothing_and_resumes(tmp_path, vt642):
     deadline = time.time() + 300
     rows = 0
     while time.time() < deadline and proc.poll() is None:
-        time.sleep(0.2)
+        time.sleep(0.01)
         if store.exists():
             try:
                 rows = len(read_sweep(store))
@@ -79,14 +82,14 @@ def test_killed_sweep_loses_nothing_and_resumes(tmp_path, vt642):
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     partial = read_sweep(store)  # the killed file stays readable
-    assert 5 <= len(partial) < 40
-    grid = {"reserve": [0.02 * k for k in range(1, 41)]}
+    assert 5 <= len(partial) < N_KILLED
+    grid = {"reserve": [0.005 * k for k in range(1, N_KILLED + 1)]}
     res = fastrail.sweep("vt642", LINE, grid, store=store, n_jobs=2, progress=False, settings=PAPER)
-    assert res.skipped == len(partial) and res.ran == 40 - len(partial)
+    assert res.skipped == len(partial) and res.ran == N_KILLED - len(partial)
     table = read_sweep(store)
-    assert list(table["case_id"]) == list(range(40))  # every case exactly once
+    assert list(table["case_id"]) == list(range(N_KILLED))  # every case exactly once
     clean = fastrail.sweep("vt642", LINE, grid, store=tmp_path / "clean.h5", n_jobs=2, progress=False, settings=PAPER)
-    assert clean.ran == 40
+    assert clean.ran == N_KILLED
     ref = read_sweep(tmp_path / "clean.h5")
     np.testing.assert_array_equal(table["fuel_l"], ref["fuel_l"])
     np.testing.assert_array_equal(table["time_s"], ref["time_s"])
