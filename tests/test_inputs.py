@@ -95,8 +95,12 @@ def test_reserve_target_index_pva_ranges(vt642):
     trk = line(2000.0)
     raises(r"reserve = -0.1 is outside the allowed range \[0, 10\]", fastrail.optimise, vt642, trk, reserve=-0.1)
     raises(r"index = 1 is outside the allowed range \[0, 0\]", fastrail.evaluate_section, vt642, trk, 1, 0.5)
-    raises(r"p_va = 0 is outside the allowed range \(0, 1\]", fastrail.evaluate_section, vt642, trk, 0, 0.0)
-    raises(r"p_va = 1.2 is outside", fastrail.evaluate_section, vt642, trk, 0, 1.2)
+    raises(r"p_va = 0 is outside the allowed range \(0, 1\]", fastrail.evaluate_section, vt642, trk, 0, 0.0,
+           method="paper")
+    raises(r"p_va = 1.2 is outside", fastrail.evaluate_section, vt642, trk, 0, 1.2, method="paper")
+    # the eco family's searches reach p_va = 2 (its time price; the hold speed stays the top speed)
+    raises(r"p_va = 0 is outside the allowed range \(0, 2\]", fastrail.evaluate_section, vt642, trk, 0, 0.0)
+    raises(r"p_va = 2.5 is outside", fastrail.evaluate_section, vt642, trk, 0, 2.5)
     raises(r"n_jobs = 0 is outside", fastrail.optimise, vt642, trk, n_jobs=0)
     raises(r"q = 0 is outside the allowed range \(0, 1\]", fastrail.evaluate_section, vt642, trk, 0, 0.5, q=0.0)
     raises(r"x = 0.5: the boosting factor needs a hybrid vehicle", fastrail.evaluate_section, vt642, trk, 0, 0.5,

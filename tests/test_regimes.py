@@ -96,19 +96,31 @@ def drop_runs(name, reserve):
     return t, paper, eco, optimal_reference(vehicle, DROP, 0, t, grid=GRID)
 
 
-@pytest.mark.parametrize("reserve", [
-    pytest.param(0.05, marks=pytest.mark.xfail(strict=True, reason=(
-        "at a 5 % reserve the optimum coasts into the drop and then brakes; the family coasts all the way "
-        "(measured +2.5 % above the DP, the paper's family +5.9 %): coasting then braking is not built yet"))),
-    0.10, 0.20])
+@pytest.mark.parametrize("reserve", [0.05, 0.10, 0.20])
 def test_eco_coasts_into_the_drop_near_the_optimum(reserve):
     """The simple vehicle (the DP reference refuses the electric test vehicle: on its 40 m grid the
-    DP's fastest run takes 13416 s for a 225 s section -- not investigated here)."""
+    DP's fastest run takes 13416 s for a 225 s section -- not investigated here). At a 5 % reserve the
+    optimum coasts into the drop and then brakes (the DP from ~88 km/h); the eco family does too, from
+    the coast-to-brake speed of its time price (p_va above 1; before it coasted all the way: +2.5 %)."""
     t, paper, eco, ref = drop_runs("simple", reserve)
     assert abs(ref.refinement_change) < 1e-2, ref.refinement_change
     assert abs(eco.time_s - t) <= fastrail.SearchSettings().time_tol_s
     assert eco.energy_j <= paper.energy_j, eco.energy_j / paper.energy_j
     assert eco.energy_j <= ref.refined_cost * 1.01, eco.energy_j / ref.refined_cost
+    # not below the DP by more than its grid's error (as on the descents, below)
+    assert eco.energy_j >= ref.refined_cost * (1.0 - 3.0 * abs(ref.refinement_change) - 1e-3), \
+        (eco.energy_j / ref.refined_cost, ref.refinement_change)
+    tr = eco.trajectory
+    braking = tr.braking_force_n > 1e-6
+    before = braking & (tr.s_m < 2500.0)
+    if reserve == 0.05:
+        # coast, then brake into the drop: braking starts above the limit, after a coast
+        assert np.any(before)
+        first = np.flatnonzero(before)[0]
+        assert tr.v_m_s[first] > 80 * KMH + 1.0
+        assert tr.traction_force_n[first - 1] < 1e-6
+    else:
+        assert not np.any(before)  # with time to spare it coasts all the way into the drop
 
 
 @pytest.mark.parametrize("name", list(VEHICLES))
@@ -219,7 +231,9 @@ def test_twin_equals_kernel(name, track, kind):
     psec = packed_section(sec, vehicle, kind)
     n = max_steps_for(sec)
     differs = 0
-    for p_va, s_cr in [(1.0, NO_COAST), (0.8, 4500.0), (0.7, 1000.0), (0.6, NO_COAST), (0.5, 3000.0)]:
+    # (p_va above 1: the eco family's higher time prices, whose coasting curves end on a drop's braking curve)
+    for p_va, s_cr in [(1.0, NO_COAST), (0.8, 4500.0), (0.7, 1000.0), (0.6, NO_COAST), (0.5, 3000.0), (1.5, 4500.0),
+                       (1.2, NO_COAST)]:
         rec = np.zeros((L.NREC, n))
         r = simulate(veh, psec, sec.length_m, p_va, s_cr, 1.0, 0.0, 0.5, n, rec)
         ref, record = twin.simulate_reference(vehicle, sec, p_va, s_cr, braking=kind)

@@ -19,16 +19,32 @@ target among the section's braking targets (``coast_foot``), with a braking curv
 met). A descent too long to coast into (the curve falls to V_FLOOR_M_S within it) is entered at the
 hold speed; the train then rolls on it, braking only at the limit.
 
+Into a limit drop the train coasts and then brakes where time is dear: the coasting curve ends on the
+drop's braking curve at the coast-to-brake speed W (:func:`drop_brake_speed`), from where the train
+brakes along the braking curve; at W at or below the limit it coasts all the way, as above. W is
+Pontryagin's on level track with no regeneration (Howlett, Pudney; Albrecht et al. 2016): along a coast
+the adjoint q of the speed keeps q R(v) / v - lambda / v constant, q = -V where the coast starts (a
+hold at V, or the end of full power) and q = 0 where braking starts, so W = lambda V / (lambda + V R(V)),
+lambda the time price. The family's price is that of a hold at p_va x the top speed, psi(v) = v^2 R'(v);
+the eco searches take p_va up to 2 (``pack_braking.ECO_P_CEIL``) on a section with a drop, where above 1
+the hold speed stays the top speed and only the price grows: on the 6 km line with an 80 km/h drop at a
+5 % reserve the DP coasts from ~100 km/h and brakes from 88, the family from 87. V is the hold speed
+before the drop (the train may meet the curve below it, still accelerating: W is then a little high,
+and the search over p_va makes up for it). The curves depend on p_va: :func:`ensure_coast` rebuilds the
+drops whose curve moved when p_va changes (not within an s_cr bisection).
+
 A coasting curve is met only from below (``braking.curve_crossing(..., coasting=True)``): a train
 above one cannot coast along it, and its first node, where a steep descent ends it, is no wall. The
 eco family's other rule, rolling freely where holding the speed would need the brake, lives in the
 step loop (``kernels.section``, ``floating``).
 
 The eco section is a ``kernels.section_records.CurveSection`` with the coasting curves filled in,
-with offsets of their own (``coast_offset``: every target's reaches the section start). The curve
+with offsets of their own (``coast_offset``: every target's reaches the section start) and the point
+where each ends (``coast_x_m``, ``coast_v_m_s``: the drop, or the point on its braking curve). The curve
 method's section is the same record with ``method`` METHOD_CURVE and no coasting curves:
 :func:`uses_coast` is a run-time flag of the one curve loop (and a compile-time False in the paper's). The curves depend on the body only
-(mass, resistance): :func:`ensure_coast` rebuilds them in place when that changes.
+(mass, resistance), the braking curves' q and p_va: :func:`ensure_coast` rebuilds them in place when
+those change.
 """
 
 import math
@@ -37,7 +53,7 @@ import numpy as np
 from numba.extending import overload
 
 from ._jit import jit, jit_inline
-from .braking import BUILD_OK, LAW_STEP, LAW_V_TOP, integrate_curve, section_parts
+from .braking import BUILD_OK, KEY_Q, LAW_STEP, LAW_V_TOP, NO_CURVE_W, curve_parts, integrate_curve, section_parts
 from .section_records import METHOD_ECO, is_curve_type, uses_coast, uses_curves
 
 # a descent's coasting curve ends where it falls below this speed [m/s] (as slow as a coasting train may run)
@@ -45,9 +61,9 @@ V_FLOOR_M_S = 1.0
 # a descent's foot is a coasting target this share of v^2 below the limit: the chord between step ends
 # departs from a curve by ~1e-5 of it where a gradient cuts a step, and the foot is a gradient piece start
 FOOT_W_MARGIN = 1e-4
-# coast_key layout: the body the curves were built for
-CK_MEFF, CK_MASS_G, CK_RC, CK_RL, CK_RQ = 0, 1, 2, 3, 4
-N_COAST_KEY = 5
+# coast_key layout: the body, the braking curves' q and the run's speeds the curves were built for
+CK_MEFF, CK_MASS_G, CK_RC, CK_RL, CK_RQ, CK_Q, CK_V_PRICE, CK_V_HOLD = 0, 1, 2, 3, 4, 5, 6, 7
+N_COAST_KEY = 8
 
 
 def descent_feet(sec, length_m, mass_g, rc, rl, rq, v_max):
@@ -83,40 +99,83 @@ def descent_feet(sec, length_m, mass_g, rc, rl, rq, v_max):
 
 
 def coast_parts(sec):
-    """(w, nodes, offsets, foot flags) of a curve section's coasting curves (the curve method's: no
+    """(w, nodes, offsets, foot flags, end positions, end speeds) of a curve section's coasting curves (the curve method's: no
     curves, no feet); placeholders (never read) for the paper's section."""
     if uses_curves(sec):
-        return sec.coast_w, sec.coast_nodes, sec.coast_offset, sec.coast_foot
-    return sec.v_start_m_s, sec.v_start_m_s, sec.v_start_m_s, sec.v_start_m_s
+        return sec.coast_w, sec.coast_nodes, sec.coast_offset, sec.coast_foot, sec.coast_x_m, sec.coast_v_m_s
+    return (sec.v_start_m_s,) * 6
 
 
 @overload(coast_parts, inline="always")
 def _coast_parts_compiled(sec):
     if is_curve_type(sec) is True:
-        return lambda sec: (sec.coast_w, sec.coast_nodes, sec.coast_offset, sec.coast_foot)
+        return lambda sec: (sec.coast_w, sec.coast_nodes, sec.coast_offset, sec.coast_foot, sec.coast_x_m,
+                            sec.coast_v_m_s)
     if is_curve_type(sec) is False:
-        return lambda sec: (sec.v_start_m_s, sec.v_start_m_s, sec.v_start_m_s, sec.v_start_m_s)
+        return lambda sec: (sec.v_start_m_s, sec.v_start_m_s, sec.v_start_m_s, sec.v_start_m_s, sec.v_start_m_s,
+                            sec.v_start_m_s)
+
+
+@jit_inline
+def drop_brake_speed(v_price, v_hold, rc, rl, rq):
+    """The speed [m/s] at which a train that starts coasting at ``v_hold`` switches to the brake ahead
+    of a limit drop, at the time price of the hold speed ``v_price`` (module docstring; 0: no brake)."""
+    price = v_price * v_price * (rl + 2.0 * rq * v_price)  # psi(v) = v^2 R'(v) [W]
+    if price <= 0.0 or v_hold <= 0.0:
+        return 0.0
+    return price * v_hold / (price + v_hold * (rc + rl * v_hold + rq * v_hold * v_hold))
 
 
 @jit
-def build_coast_curves(sec, meff, mass_g, rc, rl, rq):
-    """(Re)build every limit drop's coasting curve of an eco section in place for this body."""
+def build_coast_curves(sec, meff, mass_g, rc, rl, rq, v_price, v_hold):
+    """(Re)build every limit drop's coasting curve of an eco section in place for this body and the
+    run's speeds (``v_price``: p_va x top speed, the time price; ``v_hold``: the hold speed): a drop
+    whose coast-to-brake speed (:func:`drop_brake_speed`) lies above its limit gets the coasting curve
+    into the point of its braking curve at that speed. The braking curves must be built (they are
+    read); only the drops whose curve changes are integrated again."""
     lim_x, lim_v, grd_x, grd_g, tgt_x, tgt_v, v_init = section_parts(sec)
-    law = sec.curve_law
-    ow, on, key, coff, foot = sec.coast_w, sec.coast_nodes, sec.coast_key, sec.coast_offset, sec.coast_foot
+    cw, coff, cn, law = curve_parts(sec)
+    ow, on, key, ooff, foot = sec.coast_w, sec.coast_nodes, sec.coast_key, sec.coast_offset, sec.coast_foot
+    cx, cv = sec.coast_x_m, sec.coast_v_m_s
+    same_body = (key[CK_MEFF] == meff and key[CK_MASS_G] == mass_g and key[CK_RC] == rc and key[CK_RL] == rl
+                 and key[CK_RQ] == rq and key[CK_Q] == law[KEY_Q])
     inv_meff = 1.0 / meff
+    h = law[LAW_STEP]
     n_tgt = tgt_x.shape[0]
     for j in range(n_tgt):
         if j == n_tgt - 1:
             on[j] = 0  # the stop: no coasting curve
             continue
-        off = int(coff[j])
-        cap = int(coff[j + 1]) - off
+        x0, v0 = tgt_x[j], tgt_v[j]
+        if foot[j] == 0.0:
+            # the limit the train holds ahead of the drop: the piece that ends at it
+            i = 0
+            while i + 1 < lim_x.shape[0] and lim_x[i + 1] < tgt_x[j]:
+                i += 1
+            w_sw = drop_brake_speed(v_price, min(v_hold, lim_v[i]), rc, rl, rq)
+            if w_sw > tgt_v[j]:
+                # the first node of the drop's braking curve at or above that speed (a grid node: the
+                # coasting curve then ends exactly on the braking curve)
+                w_sw2 = w_sw * w_sw
+                off_b = int(coff[j])
+                for k in range(1, int(cn[j])):
+                    wk = cw[off_b + k]
+                    if wk >= NO_CURVE_W:
+                        break
+                    if wk >= w_sw2:
+                        x0 = tgt_x[j] - k * h
+                        v0 = math.sqrt(wk)
+                        break
+        if same_body and on[j] > 0 and cx[j] == x0 and cv[j] == v0:
+            continue
+        cx[j] = x0
+        cv[j] = v0
+        off = int(ooff[j])
+        cap = int(ooff[j + 1]) - off
         # a brake of zero force: resistance and gradient alone; a descent's foot: through the descent
         w_floor = V_FLOOR_M_S * V_FLOOR_M_S if foot[j] == 1.0 else -1.0
-        n, _st, _x, _v, _g = integrate_curve(tgt_x[j], tgt_v[j], law[LAW_STEP], 0.0, 0.0, 0.0, mass_g, rc, rl, rq,
-                                            inv_meff, grd_x, grd_g, lim_x, lim_v, law[LAW_V_TOP], ow, off, cap,
-                                            w_floor)
+        n, _st, _x, _v, _g = integrate_curve(x0, v0, h, 0.0, 0.0, 0.0, mass_g, rc, rl, rq, inv_meff, grd_x, grd_g,
+                                            lim_x, lim_v, law[LAW_V_TOP], ow, off, cap, w_floor)
         # st != BUILD_OK: coasting cannot slow the train there (a steep descent) -- the curve ends at its
         # last node (before it: NO_CURVE_W, never met) and the braking curve governs
         on[j] = n
@@ -125,36 +184,42 @@ def build_coast_curves(sec, meff, mass_g, rc, rl, rq):
     key[CK_RC] = rc
     key[CK_RL] = rl
     key[CK_RQ] = rq
+    key[CK_Q] = law[KEY_Q]
+    key[CK_V_PRICE] = v_price
+    key[CK_V_HOLD] = v_hold
     return BUILD_OK
 
 
-def ensure_coast(sec, meff, mass_g, rc, rl, rq):
-    """The coasting curves for this body, rebuilt only where the key differs (nothing to do for a
-    section without coasting curves: the paper's, known at compile time, or the curve method's)."""
+def ensure_coast(sec, meff, mass_g, rc, rl, rq, v_price, v_hold):
+    """The coasting curves for this body, braking curves and run, rebuilt only where the key differs
+    (nothing to do for a section without coasting curves: the paper's, known at compile time, or the
+    curve method's)."""
     if not uses_coast(sec):
         return BUILD_OK
-    return _ensure_coast(sec, meff, mass_g, rc, rl, rq)
+    return _ensure_coast(sec, meff, mass_g, rc, rl, rq, v_price, v_hold)
 
 
 @jit_inline
-def _ensure_coast(sec, meff, mass_g, rc, rl, rq):
+def _ensure_coast(sec, meff, mass_g, rc, rl, rq, v_price, v_hold):
     key = sec.coast_key
     if key[CK_MEFF] == meff and key[CK_MASS_G] == mass_g and key[CK_RC] == rc and key[CK_RL] == rl \
-            and key[CK_RQ] == rq:
+            and key[CK_RQ] == rq and key[CK_Q] == sec.curve_law[KEY_Q] and key[CK_V_PRICE] == v_price \
+            and key[CK_V_HOLD] == v_hold:
         return BUILD_OK
-    return build_coast_curves(sec, meff, mass_g, rc, rl, rq)
+    return build_coast_curves(sec, meff, mass_g, rc, rl, rq, v_price, v_hold)
 
 
 @overload(ensure_coast, inline="always")
-def _ensure_coast_compiled(sec, meff, mass_g, rc, rl, rq):
+def _ensure_coast_compiled(sec, meff, mass_g, rc, rl, rq, v_price, v_hold):
     if is_curve_type(sec) is True:
-        return lambda sec, meff, mass_g, rc, rl, rq: _ensure_coast_if_eco(sec, meff, mass_g, rc, rl, rq)
+        return lambda sec, meff, mass_g, rc, rl, rq, v_price, v_hold: _ensure_coast_if_eco(
+            sec, meff, mass_g, rc, rl, rq, v_price, v_hold)
     if is_curve_type(sec) is False:
-        return lambda sec, meff, mass_g, rc, rl, rq: BUILD_OK
+        return lambda sec, meff, mass_g, rc, rl, rq, v_price, v_hold: BUILD_OK
 
 
 @jit_inline
-def _ensure_coast_if_eco(sec, meff, mass_g, rc, rl, rq):
+def _ensure_coast_if_eco(sec, meff, mass_g, rc, rl, rq, v_price, v_hold):
     if sec.method[0] != METHOD_ECO:
         return BUILD_OK
-    return _ensure_coast(sec, meff, mass_g, rc, rl, rq)
+    return _ensure_coast(sec, meff, mass_g, rc, rl, rq, v_price, v_hold)

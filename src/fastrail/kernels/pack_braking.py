@@ -45,6 +45,10 @@ HOLD_MARGIN = 1e-3  # a lowered limit lies this share below the speed the full b
 # coasting curves of the eco regime family (kernels.coasting)
 SECTION_KINDS = (*BRAKING_METHODS, "eco", "eco-drops")  # "eco-drops": no coasting ahead of descents
 ECO_KINDS = ("eco", "eco-drops")
+# the eco family's p_va searches reach this on a section with a limit drop: above 1 the hold speed stays
+# the top speed and the time price of the drops' coast-to-brake speed grows (kernels.coasting), up to
+# braking nearly from the hold speed (W / V = 0.97 for the test vehicles at 2)
+ECO_P_CEIL = 2.0
 
 
 def check_braking(braking):
@@ -106,7 +110,8 @@ def packed_section(section, vehicle, braking="paper", q=1.0):
     n_tgt = tgt_x.shape[0]
     # the curve method's coasting entries: no curves (every node count 0), no feet
     sec = CurveSection(*base, np.zeros(int(offsets[-1])), offsets, np.zeros(n_tgt), law, np.zeros(1), np.zeros(n_tgt),
-                       np.full(N_COAST_KEY, np.nan), np.zeros(n_tgt + 1), foot, np.array([float(METHOD_CURVE)]))
+                       np.full(N_COAST_KEY, np.nan), np.zeros(n_tgt + 1), foot, tgt_x.copy(), base[5].copy(),
+                       np.array([float(METHOD_CURVE)]))
     status = build_curves(sec, float(q), body.rot_factor * body.mass_kg, body.mass_kg * body.gravity_m_s2,
                           body.res_const_n, body.res_linear_n_s_m, body.res_quad_n_s2_m2)
     if status != BUILD_OK:
@@ -117,8 +122,9 @@ def packed_section(section, vehicle, braking="paper", q=1.0):
         coast_offsets = np.concatenate([[0], np.cumsum(full)]).astype(np.float64)
         sec = sec._replace(coast_w=np.zeros(int(coast_offsets[-1])), coast_key=key, coast_offset=coast_offsets,
                            method=np.array([float(METHOD_ECO)]))
+        # built for a time price of zero (every drop coasted into); a run rebuilds them for its own p_va
         build_coast_curves(sec, body.rot_factor * body.mass_kg, body.mass_kg * body.gravity_m_s2, body.res_const_n,
-                           body.res_linear_n_s_m, body.res_quad_n_s2_m2)
+                           body.res_linear_n_s_m, body.res_quad_n_s2_m2, 0.0, 0.0)
     return sec
 
 
@@ -159,6 +165,14 @@ def held_section(section, vehicle, q=1.0):
     return dataclasses.replace(section, limit_x_m=lx, limit_v_m_s=lv,
                                target_x_m=np.append(lx[drop], section.length_m),
                                target_v_m_s=np.append(lv[drop], section.v_end_m_s))
+
+
+def p_ceil_for(psec):
+    """The highest p_va the searches of the packed section ``psec`` try: ECO_P_CEIL for the eco family on
+    a section with a limit drop (a target before the stop that is not a descent's foot), else 1."""
+    if type(psec) is CurveSection and int(psec.method[0]) == METHOD_ECO and np.any(psec.coast_foot[:-1] == 0.0):
+        return ECO_P_CEIL
+    return 1.0
 
 
 def has_descent_feet(section, vehicle):

@@ -237,12 +237,14 @@ def simulate_from(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec, star
     # eco family (kernels.coasting): coast along a limit drop's coasting curve into the drop; False at
     # compile time for the paper's section type, a run-time flag of the curve type (curve method or eco)
     eco = uses_coast(sec)
-    ow, on_, ooff, foot = coast_parts(sec)
+    ow, on_, ooff, foot, cx, cv = coast_parts(sec)
+    # the hold speed fraction; above 1 (the eco family's searches reach 2) the hold speed stays the top
+    # speed and only the time price of the drops' coast-to-brake speed grows (kernels.coasting)
+    v_d = min(p_va, 1.0) * body.speed_max_m_s
     ensure_coast(sec, meff, body.mass_kg * body.gravity_m_s2, body.res_const_n, body.res_linear_n_s_m,
-                 body.res_quad_n_s2_m2)
+                 body.res_quad_n_s2_m2, p_va * body.speed_max_m_s, v_d)
     coasting_in = False  # coasting along a coasting curve (regime COAST) until its drop
     floating = False  # eco: rolling freely (regime COAST) where holding the speed would need the brake
-    v_d = p_va * body.speed_max_m_s
     inv_1mpm = 1.0 / (1.0 - eng.aux_cooling_share)
     w_idle = eng.idle_speed_rad_s
     tq_inv, ct_inv, cy_inv = eng.full_load_inv_step_s_rad, tr.converter_torque_inv_step_s_rad, tr.converter_y_inv_step
@@ -392,14 +394,14 @@ def simulate_from(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec, star
                 # limit is looked up, which a cruise needs
                 w_act = np.inf
                 for j in range(i_tgt, n_tgt - 1):
-                    if (tgt_v[j] < v - EPS_V or foot[j] == 1.0) and tgt_x[j] - s > EPS_X:
-                        wj = curve_w(s, tgt_x[j], ow, int(ooff[j]), int(on_[j]), c_inv_h)
+                    if (cv[j] < v - EPS_V or foot[j] == 1.0) and cx[j] - s > EPS_X:
+                        wj = curve_w(s, cx[j], ow, int(ooff[j]), int(on_[j]), c_inv_h)
                         if wj < w_act:
                             w_act = wj
                             c_j = j
                 on_curve = False
                 if c_j >= 0:
-                    vt2 = tgt_v[c_j] * tgt_v[c_j]
+                    vt2 = cv[c_j] * cv[c_j]
                     if foot[c_j] == 1.0:
                         # a descent's curve lies below its target speed on the descent and above it
                         # before: the same share of the gap, either side (a train at the limit that met
@@ -408,8 +410,7 @@ def simulate_from(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec, star
                     else:
                         on_curve = v * v - vt2 >= (w_act - vt2) * (1.0 - ON_CURVE_REL_TOL)
                 if on_curve:
-                    c_d = curve_chord(s, v, tau_rem, tgt_x[c_j], tgt_v[c_j], ow, int(ooff[c_j]), int(on_[c_j]), c_h,
-                                      c_inv_h)
+                    c_d = curve_chord(s, v, tau_rem, cx[c_j], cv[c_j], ow, int(ooff[c_j]), int(on_[c_j]), c_h, c_inv_h)
                 else:
                     coasting_in = False
                     c_j = -1
@@ -605,7 +606,7 @@ def simulate_from(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec, star
             else:
                 if eco and coasting_in and a < 0.0 and foot[j_act] == 0.0:
                     # (a descent's foot is reached by position: it starts a gradient piece, EV_PIECE)
-                    tb = (v - tgt_v[j_act]) / -a
+                    tb = (v - cv[j_act]) / -a
                     if tb <= tau:
                         tau = tb
                         ev = EV_VB
@@ -630,9 +631,9 @@ def simulate_from(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec, star
                     # powered running (or holding the limit with the brake) meets a limit drop's coasting
                     # curve (after its braking curves: a tie brakes)
                     for j in range(i_tgt, n_tgt - 1):
-                        if tgt_x[j] > s + EPS_X:
-                            tx = curve_crossing(s, v, a, tau, tgt_x[j], tgt_v[j], ow, int(ooff[j]), int(on_[j]), c_h,
-                                                c_inv_h, True)
+                        if cx[j] > s + EPS_X:
+                            tx = curve_crossing(s, v, a, tau, cx[j], cv[j], ow, int(ooff[j]), int(on_[j]), c_h, c_inv_h,
+                                                True)
                             if tx < tau:
                                 tau = tx
                                 ev = EV_COAST_IN
@@ -890,6 +891,11 @@ def simulate_from(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec, star
                 floating = False
                 regime = CRUISE if s <= s_cr else COAST
                 decided = decided or s > s_cr
+            elif ev == EV_VB and coasting_in and cv[j_act] > tgt_v[j_act]:
+                # the end of a coasting curve on a drop's braking curve: brake along it into the drop
+                coasting_in = False
+                v = cv[j_act]
+                regime = BRAKE
             elif ev == EV_VB:
                 coasting_in = False
                 v = tgt_v[j_act]

@@ -18,7 +18,9 @@ from numba.extending import overload
 
 PAPER_ARRAYS = ("limit_x_m", "limit_v_m_s", "grade_x_m", "grade", "target_x_m", "target_v_m_s", "v_start_m_s")
 CURVE_ARRAYS = ("curve_w", "curve_offset", "curve_nodes", "curve_law")
-COAST_ARRAYS = ("coast_w", "coast_nodes", "coast_key", "coast_offset", "coast_foot")
+# coast_x_m / coast_v_m_s: where each target's coasting curve ends (the target itself, or, where the eco
+# family brakes into a limit drop, the point of its braking curve at the coast-to-brake speed)
+COAST_ARRAYS = ("coast_w", "coast_nodes", "coast_key", "coast_offset", "coast_foot", "coast_x_m", "coast_v_m_s")
 
 PaperSection = namedtuple("PaperSection", PAPER_ARRAYS)
 CurveSection = namedtuple("CurveSection", PAPER_ARRAYS + CURVE_ARRAYS + COAST_ARRAYS + ("method",))

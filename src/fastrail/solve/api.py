@@ -45,7 +45,9 @@ def evaluate_section(vehicle, track, index, p_va, target_time_s=None, x=0.0, q=1
     index : int
         0-based subsection in journey order (forth, then back).
     p_va : float
-        Desired-speed fraction in (0, 1]: v_d = p_va v_max [-].
+        Desired-speed fraction in (0, 1]: v_d = p_va v_max [-]; for ``method="eco"`` up to 2 (above 1
+        v_d = v_max and only the time price of the drops' coast-to-brake speed grows, as the eco
+        family's searches return it).
     target_time_s : float, optional
         Running time to meet by the cruise end s_cr [s]; None: no coasting.
     x : float
@@ -70,7 +72,7 @@ def evaluate_section(vehicle, track, index, p_va, target_time_s=None, x=0.0, q=1
     settings = as_settings(settings).choose(braking, method)
     n = len(track.sections)
     index = val.integer("index", index, 0, n - 1)
-    p_va = check_p_va(p_va)
+    p_va = check_p_va(p_va, settings.method)
     x, q = check_x_q(vehicle, x, q)
     section = track.sections[index]
     vehicle = on_line(vehicle, track)

@@ -14,7 +14,7 @@ from ..kernels.params import SIMPLE, family_name
 from ..kernels.pack import pack_vehicle
 from ..track import Track
 from ..vehicles.base import VehicleKind
-from ..kernels.pack_braking import check_braking
+from ..kernels.pack_braking import ECO_P_CEIL, check_braking
 
 
 METHODS = ("paper", "eco")
@@ -217,8 +217,9 @@ def check_climbable(vehicle, section):
             f"steep for the vehicle to start on; gradients must stay below {1000 * limit:.1f} permille"
         )
 
-def check_p_va(p_va):
-    return val.number("p_va", p_va, 0.0, 1.0, lo_open=True)
+def check_p_va(p_va, method="paper"):
+    """p_va in (0, 1], for the eco family in (0, ECO_P_CEIL] (above 1 only its time price grows)."""
+    return val.number("p_va", p_va, 0.0, ECO_P_CEIL if method == "eco" else 1.0, lo_open=True)
 
 def check_x_q(vehicle, x, q):
     x = val.number("x", x, -1.0, 2.0)  # (1, 2]: as x = 1, recuperating the share 2 - x

@@ -237,9 +237,9 @@ def eco_fallback(vehicle, track, targets, n_jobs, q, braking, settings, rows):
     braking curves (``"curve"``) and, for a vehicle that recuperates, the paper's family with its own
     constant deceleration (``"paper"``).
 
-    The eco family coasts into every limit drop, so its fastest run is slower than the minimum time:
-    a time it cannot meet (or whose time jumps) runs the curve method's paper family; where that is
-    cheaper (a tight time: the optimum coasts and then brakes into the drop) it is taken too. The
+    The eco family coasts into every limit drop (and brakes after the coast only at its time price, up to
+    p_va = 2), so its fastest run is slower than the minimum time: a time it cannot meet (or whose time
+    jumps) runs the curve method's paper family; where that is cheaper it is taken too. The
     braking curves brake with the full force, but a vehicle that recuperates takes back more of a
     gentler braking (the hybrid's M/G is power-capped): on the built-in line Hybrid 1 on the curves
     alone costs 0.5 % more than the paper's method.

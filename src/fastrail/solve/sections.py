@@ -21,7 +21,7 @@ from ..kernels.codes import (
     STEP_CAP,
 )
 from ..kernels.pack import max_steps_for, pack_limits, pack_vehicle
-from ..kernels.pack_braking import packed_section
+from ..kernels.pack_braking import p_ceil_for, packed_section
 from ..kernels.search import optimise_braking, optimise_section_fallback, optimise_section_paper
 from ..kernels.entry import simulate_call
 from ..kernels.section import NO_COAST, run
@@ -203,7 +203,8 @@ def optimise_chunk(vehicle, sections, targets, q, braking, settings, soc0=None, 
     goal = -1.0 if soc_goal is None else float(soc_goal)
     out = []
     for sec, target in zip(sections, targets):
-        psec, lim = packed_section(sec, vehicle, settings.plan, q), pack_limits(settings, max_steps_for(sec))
+        psec = packed_section(sec, vehicle, settings.plan, q)
+        lim = pack_limits(settings, max_steps_for(sec), p_ceil=p_ceil_for(psec))
         if braking:
             # the paper's search alone at every q first (fallback None), and again with the fallbacks only
             # where one q met the time with no candidate: a line that never needs them never compiles them

@@ -1468,7 +1468,11 @@ class Run:
         self.curves = BrakingCurves(vehicle, section, q, self.train) if braking in ("curve", "eco", "eco-drops") else None
         # "eco": the regime family that coasts along a limit drop's coasting curve into it (twin_braking)
         # ("eco-drops": the same family without coasting ahead of descents)
-        self.coast = CoastingCurves(vehicle, section, self.train) if braking in ("eco", "eco-drops") else None
+        # above p_va = 1 (the eco family's searches reach 2) the hold speed stays the top speed and only the
+        # time price of the drops' coast-to-brake speed grows
+        self.v_desired_m_s = min(float(p_va), 1.0) * self.train.speed_max_m_s  # v_d = p_va * v_max
+        self.coast = (CoastingCurves(vehicle, section, self.train, self.curves, float(p_va) * self.train.speed_max_m_s,
+                                     self.v_desired_m_s) if braking in ("eco", "eco-drops") else None)
         self.coasting_in = False
         # "eco": rolling freely (regime COAST) where holding the speed would need the brake
         self.floating = False
@@ -1476,7 +1480,6 @@ class Run:
         self.line = LineAhead(section)
         self.length_m = float(section.length_m)
         self.s_cr_m = float(s_cr)
-        self.v_desired_m_s = float(p_va) * self.train.speed_max_m_s  # v_d = p_va * v_max
         self.b_m_s2 = float(q) * self.train.brake_decel_m_s2  # the planner's braking deceleration
         self.boost = float(x)  # the hybrid's boosting factor x of eq. (9)
         if soc0 is None:
@@ -1645,14 +1648,16 @@ class Run:
         coasting curve of a limit drop ahead (the stop has none)."""
         best_j, best_w = -1, math.inf
         s, v = self.s_m, self.v_m_s
-        for j, x, v_target in self.line.targets():
+        for j, _x, _v in self.line.targets():
+            # (along the curve to where it ends: the drop, or the drop's braking curve)
+            x, v_target = self.coast.end_x[j], self.coast.end_v[j]
             if j != self.line.stop_index and (v_target < v - EPS_V or self.foot[j]) and x - s > EPS_X:
                 w = self.coast.w_at(j, x, s)
                 if w < best_w:
                     best_j, best_w = j, w
         if best_j < 0:
             return -1, 0.0, False
-        x, v_t = self.line.target_x[best_j], self.line.target_v[best_j]
+        x, v_t = self.coast.end_x[best_j], self.coast.end_v[best_j]
         if self.foot[best_j]:
             # a descent's curve lies below its target speed on the descent, above it before: the same
             # share of the gap either side
@@ -1729,7 +1734,7 @@ class Run:
         else:
             if self.coasting_in and a < 0.0 and not self.foot[target_j]:
                 # (a descent's foot is reached by position: it starts a gradient piece)
-                t_target = (v - self.line.target_v[target_j]) / -a
+                t_target = (v - self.coast.end_v[target_j]) / -a
                 if t_target <= tau:
                     tau, event = t_target, _TARGET_SPEED_REACHED
             v_hold = self.speed_cap_m_s()
@@ -1750,7 +1755,8 @@ class Run:
             if self.coast is not None and (self.regime in (ACCEL, CRUISE) or braking_at_limit):
                 # powered running (or holding the limit with the brake) meets a limit drop's coasting
                 # curve (after the braking curves: a tie brakes)
-                for _j, x, v_target in self.line.targets():
+                for _j, _x, _v in self.line.targets():
+                    x, v_target = self.coast.end_x[_j], self.coast.end_v[_j]
                     if _j != self.line.stop_index and x > s + EPS_X:
                         t_coast = self.coast.crossing_s(_j, s, v, a, tau, x, v_target)
                         if t_coast < tau:
@@ -1901,6 +1907,12 @@ class Run:
                 self.v_m_s = self.speed_cap_m_s()
                 self.floating = False
                 self.regime = self.cruise_or_coast()
+            elif event == _TARGET_SPEED_REACHED and self.coasting_in and (
+                    self.coast.end_v[target_j] > self.line.target_v[target_j]):
+                # a coasting curve that ends on a drop's braking curve: brake along it into the drop
+                self.coasting_in = False
+                self.v_m_s = self.coast.end_v[target_j]
+                self.regime = BRAKE
             elif event == _TARGET_SPEED_REACHED:
                 self.coasting_in = False
                 self.v_m_s = self.line.target_v[target_j]

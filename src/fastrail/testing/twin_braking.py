@@ -315,22 +315,51 @@ def _time_to(v, a, d):
     return math.inf if den <= 0.0 else 2.0 * d / den
 
 
+def drop_brake_speed_m_s(v_price_m_s, v_hold_m_s, train):
+    """The speed at which a train that starts coasting at ``v_hold_m_s`` brakes into a limit drop, at the
+    time price psi(v_price) = v^2 R'(v) of the hold speed ``v_price_m_s`` (0: it never brakes).
+
+    Pontryagin on level track (Howlett, Pudney): along a coast the adjoint q of the speed obeys
+    q R(v) / v - lambda / v = const, with q = -v where coasting starts and q = 0 where braking starts,
+    so W = lambda V / (lambda + V R(V)); lambda = psi(v_price)."""
+    a, b, c = train.davis_a_n, train.davis_b_n_s_m, train.davis_c_n_s2_m2
+    price_w = v_price_m_s ** 2 * (b + 2.0 * c * v_price_m_s)
+    if price_w <= 0.0 or v_hold_m_s <= 0.0:
+        return 0.0
+    return price_w * v_hold_m_s / (price_w + v_hold_m_s * (a + b * v_hold_m_s + c * v_hold_m_s ** 2))
+
+
 class CoastingCurves(BrakingCurves):
     """The eco family's coasting curve of every limit drop of one section (none for the stop):
-    resistance and gradient only, backward from (x_drop, v_limit_after); it ends where coasting
-    cannot slow the train (a descent at least as steep as the coasting equilibrium)."""
+    resistance and gradient only, backward from (x_drop, v_limit_after) -- or, where the run's coast-to-
+    brake speed (:func:`drop_brake_speed_m_s`) lies above the limit, from the first node of the drop's
+    braking curve (``braking``) at or above that speed; ``end_x``, ``end_v``: where each curve ends. A
+    curve ends where coasting cannot slow the train (a descent at least as steep as the coasting
+    equilibrium)."""
 
     coasting = True
 
-    def __init__(self, vehicle, section, train):
+    def __init__(self, vehicle, section, train, braking, v_price_m_s, v_hold_m_s):
         super().__init__(vehicle, section, 0.0, train)
         self.f_cap, self.p_cap = 0.0, 0.0
         v_top = max(max(self.limit_v), float(section.v_start_m_s))
         xs, vs = list(section.target_x_m), list(section.target_v_m_s)
         feet = getattr(section, "foot", [False] * len(xs))
-        self.curves = []
+        self.curves, self.end_x, self.end_v = [], [], []
         for j, (x, v) in enumerate(zip(xs, vs)):
-            cap = int(math.floor(max(float(x), 0.0) / self.h)) + 3
+            x, v = float(x), float(v)
+            if j < len(xs) - 1 and not feet[j]:
+                v_limit = self.limit_v[max(i for i, lx in enumerate(self.limit_x) if i == 0 or lx < x)]
+                w_switch = drop_brake_speed_m_s(v_price_m_s, min(v_hold_m_s, v_limit), train)
+                if w_switch > v:
+                    for k, w in enumerate(braking.curves[j][1:], start=1):
+                        if w >= NO_CURVE_W:
+                            break
+                        if w >= w_switch * w_switch:
+                            x, v = x - k * self.h, math.sqrt(w)
+                            break
+            self.end_x.append(x)
+            self.end_v.append(v)
+            cap = int(math.floor(max(float(xs[j]), 0.0) / self.h)) + 3
             w_floor = V_FLOOR_M_S * V_FLOOR_M_S if feet[j] else -1.0
-            self.curves.append([] if j == len(xs) - 1 else self._integrate(float(x), float(v), v_top, cap, section,
-                                                                          w_floor))
+            self.curves.append([] if j == len(xs) - 1 else self._integrate(x, v, v_top, cap, section, w_floor))
