@@ -377,3 +377,66 @@ def test_eco_runs_keep_the_invariants(name, track):
         check_section(vehicle, sec, res, target=res.target_time_s, curves=True)
         if vehicle.hybrid_active:
             assert abs(res.soc_end - res.soc_start) <= fastrail.SearchSettings().soc_tol
+
+
+@pytest.mark.parametrize("v_price, v_hold", [(40.0, 27.0), (50.0, 30.0), (30.0, 20.0)])
+def test_coast_to_brake_speed_is_pontryagins(v_price, v_hold):
+    """The coast-to-brake speed of a limit drop (kernels.coasting.drop_brake_speed, the twin's alike) is where
+    the adjoint of the speed, integrated along the coast from q = -V (the coast starts) with the time price
+    psi(v_price) = v^2 R'(v), reaches 0 (braking starts): Pontryagin's condition on level track, solved
+    numerically here (scipy) against the closed form W = lambda V / (lambda + V R(V))."""
+    from scipy.integrate import solve_ivp
+
+    from fastrail.kernels.coasting import drop_brake_speed
+    from fastrail.testing.twin import train_model
+    from fastrail.testing.twin_braking import drop_brake_speed_m_s
+
+    vehicle = VEHICLES["simple"]
+    a, b, c, meff = 1500.0, 30.0, 5.0, 1.06 * 80000.0
+    lam = v_price ** 2 * (b + 2.0 * c * v_price)
+
+    def rhs(_x, y):
+        v, q = y  # q = p / m_eff: traction pays when 1 + q / v < 0, braking when q > 0 (no regeneration)
+        r, dr = a + b * v + c * v * v, b + 2.0 * c * v
+        return [-r / (meff * v), (q * (dr / v - r / v ** 2) + lam / v ** 2) / meff]
+
+    def braking_starts(_x, y):
+        return y[1]
+
+    braking_starts.terminal = True
+    sol = solve_ivp(rhs, (0.0, 1e5), [v_hold, -v_hold], events=braking_starts, rtol=1e-11, atol=1e-11)
+    w_numeric = sol.y_events[0][0][0]
+    assert drop_brake_speed(v_price, v_hold, a, b, c) == pytest.approx(w_numeric, rel=1e-7)
+    assert drop_brake_speed_m_s(v_price, v_hold, train_model(vehicle)) == pytest.approx(w_numeric, rel=1e-7)
+
+
+def test_a_drops_coasting_curve_ends_on_its_braking_curve():
+    """At a high time price the drop's coasting curve ends at the node of its braking curve at the coast-to-
+    brake speed; at a low one at the drop itself; the run stays within the limits and stops on the station."""
+    from fastrail.kernels.braking import LAW_STEP
+    from fastrail.kernels.coasting import drop_brake_speed
+
+    vehicle = VEHICLES["simple"]
+    sec = DROP.sections[0]
+    veh = pack_vehicle(vehicle)
+    psec = packed_section(sec, vehicle, "eco")
+    n = max_steps_for(sec)
+    h = psec.curve_law[LAW_STEP]
+    for p_va in (0.6, 1.5):
+        rec = np.zeros((L.NREC, n))
+        r = simulate(veh, psec, sec.length_m, p_va, 4500.0, 1.0, 0.0, 0.5, n, rec)
+        assert r.status == 0
+        v_hold = min(p_va, 1.0) * vehicle.speed_max_m_s
+        w = drop_brake_speed(p_va * vehicle.speed_max_m_s, min(v_hold, 120 * KMH), 1500.0, 30.0, 5.0)
+        x_end, v_end = psec.coast_x_m[0], psec.coast_v_m_s[0]
+        if w <= 80 * KMH:
+            assert (x_end, v_end) == (2500.0, 80 * KMH)
+        else:
+            k = int(round((2500.0 - x_end) / h))
+            off = int(psec.curve_offset[0])
+            # the first node at or above W (a grid node: the coasting curve ends exactly on the braking curve)
+            assert v_end == np.sqrt(psec.curve_w[off + k])
+            assert psec.curve_w[off + k - 1] < w * w <= psec.curve_w[off + k]
+        tr_v, tr_s = rec[L.REC_V, :r.steps], rec[L.REC_S, :r.steps]
+        assert np.all(tr_v <= limit_at(sec, tr_s) + 1e-6)
+        assert r.s_end_m == pytest.approx(sec.length_m, abs=1e-6)

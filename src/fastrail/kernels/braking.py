@@ -93,7 +93,7 @@ def limit_at(x, lim_x, lim_v):
 
 @jit
 def integrate_curve(x_end, v_end, h, f_cap, p_cap, q, mass_g, rc, rl, rq, inv_meff, grd_x, grd_g, lim_x, lim_v,
-                    v_top, w_out, off, cap, w_floor=-1.0):
+                    v_top, w_out, off, cap, w_floor=-1.0, stride=1):
     """Integrate one curve backward from (x_end, v_end) into ``w_out[off:off + n]`` (v^2 at x_end - k h).
 
     RK4 in w = v^2 over each cell, split where a gradient piece starts. The curve ends one node past
@@ -103,7 +103,10 @@ def integrate_curve(x_end, v_end, h, f_cap, p_cap, q, mass_g, rc, rl, rq, inv_me
     holds it only below the curve's speed, the curve falls backward toward that speed. With ``w_floor >= 0`` (a coasting curve through a descent,
     ``kernels.coasting``) a deceleration that is not positive is followed instead (v^2 falls backward)
     and the curve ends where v^2 falls below ``w_floor`` or where a climb starts (coasting up a climb
-    to reach a descent costs more time than the descent gives back).
+    to reach a descent costs more time than the descent gives back). With ``stride`` > 1 one RK4 step
+    spans ``stride`` cells where no gradient piece starts inside them, the nodes between linear in v^2
+    (a coasting curve rebuilt at every p_va, ``kernels.coasting``: its v^2 departs from a chord by ~1e-6
+    of it over 32 m; a braking curve's, steeper, is built cell by cell).
     """
     w = v_end * v_end
     w_out[off] = w
@@ -114,7 +117,11 @@ def integrate_curve(x_end, v_end, h, f_cap, p_cap, q, mass_g, rc, rl, rq, inv_me
         i_g += 1
     p = x_end
     while n < cap:
-        p_cell = x_end - n * h
+        m = min(stride, cap - n)
+        if m > 1 and i_g > 0 and grd_x[i_g] > x_end - (n + m - 1) * h:
+            m = 1  # a gradient piece starts inside: cell by cell (the kink stays at its cell)
+        p_cell = x_end - (n + m - 1) * h
+        w_prev = w
         weak = False
         while p > p_cell:
             lo = max(p_cell, grd_x[i_g]) if i_g > 0 else p_cell
@@ -152,8 +159,10 @@ def integrate_curve(x_end, v_end, h, f_cap, p_cap, q, mass_g, rc, rl, rq, inv_me
             return n + 1, BUILD_OK, 0.0, 0.0, 0.0
         if w < w_floor:
             break  # through a descent: too slow to coast into it from here, or a climb
-        w_out[off + n] = w
-        n += 1
+        for i in range(1, m):
+            w_out[off + n + i - 1] = w_prev + (w - w_prev) * (i / m)
+        w_out[off + n + m - 1] = w
+        n += m
         if w > w_stop or p_cell < 0.0:
             break
     return n, BUILD_OK, 0.0, 0.0, 0.0

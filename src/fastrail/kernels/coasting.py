@@ -61,6 +61,8 @@ V_FLOOR_M_S = 1.0
 # a descent's foot is a coasting target this share of v^2 below the limit: the chord between step ends
 # departs from a curve by ~1e-5 of it where a gradient cuts a step, and the foot is a gradient piece start
 FOOT_W_MARGIN = 1e-4
+# RK4 steps of a coasting curve that moves with p_va span this many grid cells (braking.integrate_curve)
+MOVED_STRIDE = 32
 # coast_key layout: the body, the braking curves' q and the run's speeds the curves were built for
 CK_MEFF, CK_MASS_G, CK_RC, CK_RL, CK_RQ, CK_Q, CK_V_PRICE, CK_V_HOLD = 0, 1, 2, 3, 4, 5, 6, 7
 N_COAST_KEY = 8
@@ -147,6 +149,8 @@ def build_coast_curves(sec, meff, mass_g, rc, rl, rq, v_price, v_hold):
             on[j] = 0  # the stop: no coasting curve
             continue
         x0, v0 = tgt_x[j], tgt_v[j]
+        v_top = law[LAW_V_TOP]
+        stride = 1
         if foot[j] == 0.0:
             # the limit the train holds ahead of the drop: the piece that ends at it
             i = 0
@@ -165,6 +169,16 @@ def build_coast_curves(sec, meff, mass_g, rc, rl, rq, v_price, v_hold):
                     if wk >= w_sw2:
                         x0 = tgt_x[j] - k * h
                         v0 = math.sqrt(wk)
+                        # a curve that moves with p_va is integrated only up to the highest limit before
+                        # it (with the curves' margin), coarser (MOVED_STRIDE): rebuilt wherever p_va moves
+                        # its end, the whole curve cell by cell doubled an eco journey's time on the
+                        # built-in line. (Not the hold speed: a curve whose end stays is not rebuilt.)
+                        v_lim = lim_v[0]
+                        for i2 in range(1, lim_x.shape[0]):
+                            if lim_x[i2] < x0:
+                                v_lim = max(v_lim, lim_v[i2])
+                        v_top = v_lim
+                        stride = MOVED_STRIDE
                         break
         if same_body and on[j] > 0 and cx[j] == x0 and cv[j] == v0:
             continue
@@ -175,7 +189,7 @@ def build_coast_curves(sec, meff, mass_g, rc, rl, rq, v_price, v_hold):
         # a brake of zero force: resistance and gradient alone; a descent's foot: through the descent
         w_floor = V_FLOOR_M_S * V_FLOOR_M_S if foot[j] == 1.0 else -1.0
         n, _st, _x, _v, _g = integrate_curve(x0, v0, h, 0.0, 0.0, 0.0, mass_g, rc, rl, rq, inv_meff, grd_x, grd_g,
-                                            lim_x, lim_v, law[LAW_V_TOP], ow, off, cap, w_floor)
+                                            lim_x, lim_v, v_top, ow, off, cap, w_floor, stride)
         # st != BUILD_OK: coasting cannot slow the train there (a steep descent) -- the curve ends at its
         # last node (before it: NO_CURVE_W, never met) and the braking curve governs
         on[j] = n

@@ -161,10 +161,11 @@ class BrakingCurves:
             i += 1
         return self.limit_v[i]
 
-    def _integrate(self, x_end, v_end, v_top, cap, section, w_floor=-1.0):
+    def _integrate(self, x_end, v_end, v_top, cap, section, w_floor=-1.0, stride=1):
         """The curve backward from (x_end, v_end); with ``w_floor >= 0`` (coasting through a descent) a
         deceleration that is not positive is followed (v^2 falls backward) down to ``w_floor``, and it ends
-        where a climb starts."""
+        where a climb starts. With ``stride`` > 1 one RK4 step spans that many cells where no gradient
+        piece starts inside them, the nodes between linear in v^2."""
         h = self.h
         w = v_end * v_end
         out = [w]
@@ -176,7 +177,12 @@ class BrakingCurves:
         p = x_end
         mass_g = self.train.mass_kg * GRAVITY_M_S2
         while len(out) < cap:
-            p_cell = x_end - len(out) * h
+            n = len(out)
+            m = min(stride, cap - n)
+            if m > 1 and i_g > 0 and gx[i_g] > x_end - (n + m - 1) * h:
+                m = 1  # a gradient piece starts inside: cell by cell
+            p_cell = x_end - (n + m - 1) * h
+            w_prev = w
             weak = False
             while p > p_cell:
                 lo = max(p_cell, gx[i_g]) if i_g > 0 else p_cell
@@ -212,6 +218,7 @@ class BrakingCurves:
                 break
             if w < w_floor:
                 break
+            out.extend(w_prev + (w - w_prev) * (i / m) for i in range(1, m))
             out.append(w)
             if w > w_stop or p_cell < 0.0:
                 break
@@ -362,4 +369,10 @@ class CoastingCurves(BrakingCurves):
             self.end_v.append(v)
             cap = int(math.floor(max(float(xs[j]), 0.0) / self.h)) + 3
             w_floor = V_FLOOR_M_S * V_FLOOR_M_S if feet[j] else -1.0
-            self.curves.append([] if j == len(xs) - 1 else self._integrate(x, v, v_top, cap, section, w_floor))
+            # a curve that ends on the braking curve reaches up to the highest limit before it only (a
+            # powered train meets it at or below), RK4 over 32 cells (kernels.coasting.MOVED_STRIDE)
+            top, stride = v_top, 1
+            if x != float(xs[j]):
+                stride = 32
+                top = max(lv for i, (lx, lv) in enumerate(zip(self.limit_x, self.limit_v)) if i == 0 or lx < x)
+            self.curves.append([] if j == len(xs) - 1 else self._integrate(x, v, top, cap, section, w_floor, stride))
