@@ -84,7 +84,7 @@ def decel_m_s2(v, f_cap, p_cap, q, f_grad, cos_g, rc, rl, rq, inv_meff):
 
 
 @jit_inline
-def limit_at(x, lim_x, lim_v):
+def _limit_at(x, lim_x, lim_v):
     i = 0
     while i + 1 < lim_x.shape[0] and lim_x[i + 1] <= x:
         i += 1
@@ -152,7 +152,7 @@ def integrate_curve(x_end, v_end, h, f_cap, p_cap, q, mass_g, rc, rl, rq, inv_me
                 i_g -= 1
         if weak:
             v = math.sqrt(w)
-            if v <= limit_at(max(p, 0.0), lim_x, lim_v) + 1e-9:
+            if v <= _limit_at(max(p, 0.0), lim_x, lim_v) + 1e-9:
                 return n, BUILD_BRAKE_WEAK, p, v, grd_g[i_g]
             # faster than the limit here: the train is never on this part, the curve ends
             w_out[off + n] = NO_CURVE_W
