@@ -25,6 +25,7 @@ import math
 import numpy as np
 
 from ._jit import jit
+from .borrow import borrowed
 from .codes import SRC_GENSET
 from .families import FAMILY_HYDRO, family_of, has_effort_curve
 from .powertrain import (clamp_input_torque, engine_power, fuel_rate, pump_point, simple_force_max, table, table2,
@@ -97,6 +98,7 @@ def diesel_force_max(v, body, eng, tr, kw, kf, av_t, ct_t):
 def traction_envelope(veh, v):
     """Traction force limit [N] at each speed of ``v`` (the simple family's caps and effort curve, or
     the diesel's best gear); ``veh`` a vehicle record (``kernels.params``)."""
+    veh = borrowed(veh)  # the helpers below take its tables once per speed (kernels.borrow)
     body, eng, tr, drv = veh.body, veh.engine, veh.transmission, veh.drive
     kw, kf, av_t, ct_t = veh.gear_turbine_speed, veh.gear_wheel_force, veh.available_torque_nm, \
         veh.converter_turbine_torque_nm
@@ -126,6 +128,7 @@ def transition_fuel(veh, f_static, ds, a, dt, vm, f_dyn, out, gear):
     its step-start speed, up to 1 s earlier, and the DP must not be stricter than the heuristic.
     The simple vehicle's limit, falling with speed, is taken at that speed.
     """
+    veh = borrowed(veh)  # the helpers below take its tables once per transition (kernels.borrow)
     body, eng, tr, drv = veh.body, veh.engine, veh.transmission, veh.drive
     kw, kf, av_t, ct_t = veh.gear_turbine_speed, veh.gear_wheel_force, veh.available_torque_nm, \
         veh.converter_turbine_torque_nm

@@ -43,6 +43,9 @@ import numpy as np
 from numba.extending import overload
 
 from ._jit import jit, jit_inline
+# every search that Python may call borrows the records' arrays first (kernels.borrow): its many runs then
+# count no references
+from .borrow import borrowed
 from .families import timing_record
 from .codes import (
     OK,
@@ -74,6 +77,7 @@ def solve_cruise_end(veh, sec, length, p_va, q, target_t, lim, x=0.0, soc0=0.5):
     SEARCH_EARLY: even coasting from the end of the acceleration it arrives before the target;
     SEARCH_TIME_JUMP: the time jumps across the target (the bracket closed without meeting it).
     """
+    veh, sec = borrowed(veh), borrowed(sec)
     max_steps, t_tol = lim.max_steps, lim.t_tol
     r = run(veh, sec, length, p_va, length, q, x, soc0, max_steps)
     if r.status != OK:
@@ -136,6 +140,7 @@ def solve_cruise_end_within(veh, sec, length, p_va, q, target_t, lim, x, soc0, s
     :func:`solve_cruise_end`'s on the whole range. Another root than that search's, within the same
     ``lim.t_tol``. Returns a ``CruiseEnd``; its ``simulations`` count both.
     """
+    veh, sec = borrowed(veh), borrowed(sec)
     if s_lo <= 0.0 and s_hi >= length:
         return solve_cruise_end(veh, sec, length, p_va, q, target_t, lim, x, soc0)
     s_lo, s_hi = max(s_lo, 0.0), min(s_hi, length)
@@ -208,6 +213,7 @@ def feasible_p_range(veh, sec, length, q, target_t, lim):
     p_min: slowest v_d that still makes the time without coasting; p_max: fastest v_d for which
     coasting right after the acceleration is not already too early. Returns a ``PRange``.
     """
+    veh, sec = borrowed(veh), borrowed(sec)
     max_steps, p_floor, p_ceil = lim.max_steps, lim.p_floor, lim.p_ceil
     veh = timing_record(veh)  # times only: a hybrid's runs as the diesel's, at its cost per step
     st, t_ceil = _no_coast_time(veh, sec, length, p_ceil, q, max_steps)
@@ -263,6 +269,7 @@ def balance_soc(veh, sec, length, p_va, s_cr, q, soc0, lim, soc_goal=-1.0):
     ``soc_goal`` >= 0: SOC(end) = soc_goal instead (a deficit carried from an earlier subsection is
     recovered). Returns a ``Balance``.
     """
+    veh, sec = borrowed(veh), borrowed(sec)
     max_steps, soc_tol = lim.max_steps, lim.soc_tol
     goal = soc0 if soc_goal < 0.0 else soc_goal
     r = run(veh, sec, length, p_va, s_cr, q, -1.0, soc0, max_steps)
@@ -336,6 +343,7 @@ def balance_soc_within(veh, sec, length, p_va, s_cr, q, soc0, lim, soc_goal, x_l
     Checked, not trusted: where an end shows the root outside (SOC(end) is monotone
     in x, x need not be in p_va) or a run fails, :func:`balance_soc` on the whole range. Another
     root than that search's, within the same ``lim.soc_tol``. Returns a ``Balance``."""
+    veh, sec = borrowed(veh), borrowed(sec)
     if x_lo <= -1.0 and x_hi >= 1.0:
         return balance_soc(veh, sec, length, p_va, s_cr, q, soc0, lim, soc_goal)
     goal = soc0 if soc_goal < 0.0 else soc_goal
@@ -388,6 +396,7 @@ def fuel_at(veh, sec, length, p_va, q, target_t, soc0, balance, lim, soc_goal=-1
     x = 0 and (soc_end, recuperated) = (soc0, 0). [``s_lo``, ``s_hi``] and [``x_lo``, ``x_hi``]:
     where the cruise end and x are expected (:func:`solve_cruise_end_within`,
     :func:`balance_soc_within`; the defaults: anywhere)."""
+    veh, sec = borrowed(veh), borrowed(sec)
     # the record's own branch first: Numba compiles the callees in this order, and on a first run in
     # two processes (studies.first_run) the other process meanwhile puts the diesel's into the cache
     if not balance:
@@ -422,6 +431,7 @@ def p_for_time(veh, sec, length, s_cr, q, target_t, lim):
     SEARCH_INFEASIBLE: even p_ceil is too slow; SEARCH_EARLY: even p_floor is too fast;
     SEARCH_TIME_JUMP: the bracket closed on a jump of the time.
     """
+    veh, sec = borrowed(veh), borrowed(sec)
     max_steps, t_tol = lim.max_steps, lim.t_tol
     r = run(veh, sec, length, lim.p_ceil, s_cr, q, 0.0, 0.5, max_steps)
     if r.status != OK:
@@ -487,6 +497,7 @@ def path_crossing(veh, sec, length, q, target_t, lim, path):
     slowest the searches reach, so every target between them has a crossing, whatever the shape of
     the time in (p_va, s_cr). Returns a ``Crossing``; SEARCH_INFEASIBLE below the fastest,
     SEARCH_EARLY above the slowest, SEARCH_TIME_JUMP where the bisection closed on a jump."""
+    veh, sec = borrowed(veh), borrowed(sec)
     max_steps, t_tol = lim.max_steps, lim.t_tol
     p, s_cr = _path_point(0.0, length, lim.p_floor, lim.p_ceil, path)
     r = run(veh, sec, length, p, s_cr, q, 0.0, 0.5, max_steps)
@@ -529,6 +540,7 @@ def path_crossing(veh, sec, length, q, target_t, lim, path):
 def _plan_cost(veh, sec, length, c, q, soc0, balance, lim, soc_goal):
     """The ``Evaluation`` of a plan ``c`` (a ``Crossing``) that meets the time: its cost, with x for
     the SOC balance of a hybrid (``balance``); cost inf where the time or the balance fails."""
+    veh, sec = borrowed(veh), borrowed(sec)
     if c.status != SEARCH_OK:
         return Evaluation(math.inf, c.s_cr_m, 0.0, c.time_s, soc0, 0.0, c.simulations)
     if not balance:
@@ -545,6 +557,7 @@ def _s_bound(veh, sec, length, p, q, target_t, lim, slow_low):
     ``target_t`` (bisection on s_cr to max(s_cr_tol_m, p_tol x length)); ``slow_low``: the lower
     bound, where p (p_ceil) becomes fast enough; else the upper one, where p (p_floor) becomes too
     fast. Returns (status, s, simulations)."""
+    veh, sec = borrowed(veh), borrowed(sec)
     tol = max(lim.s_cr_tol_m, lim.p_tol * length)
     lo, hi = 0.0, length  # lo: slow side, hi: fast side (time falls as s_cr grows)
     at_lo = np.zeros((1, STATE_SIZE))  # the shared prefix, as in solve_cruise_end
@@ -574,6 +587,7 @@ def optimise_cruise_end(veh, sec, length, q, target_t, soc0, balance, lim, soc_g
     brake, s_cr has (almost) no authority on the time and the p_va range meeting it shrinks to a
     point; along s_cr that range is wide. Returns a ``SearchResult`` (cost inf where nothing met
     the time). The s_cr range: where p_ceil is fast enough and p_floor slow enough."""
+    veh, sec = borrowed(veh), borrowed(sec)
     max_steps, t_tol = lim.max_steps, lim.t_tol
     n = 0
     r = run(veh, sec, length, lim.p_ceil, 0.0, q, 0.0, 0.5, max_steps)
@@ -638,6 +652,7 @@ def optimise_section(veh, sec, length, q, target_t, soc0, balance, lim, soc_goal
     The two halves are kernels of their own so that a caller in Python compiles the fallbacks only
     when a line needs them (``solve.sections.optimise_chunk``): they are most of a cold compile.
     """
+    veh, sec = borrowed(veh), borrowed(sec)
     r = optimise_section_paper(veh, sec, length, q, target_t, soc0, balance, lim, soc_goal)
     if r.status != SEARCH_NO_CANDIDATE:
         return r
@@ -669,6 +684,7 @@ def _fuel_between(veh, sec, length, p, q, target_t, soc0, balance, lim, soc_goal
 def optimise_section_paper(veh, sec, length, q, target_t, soc0, balance, lim, soc_goal=-1.0):
     """The paper's search of :func:`optimise_section` alone; ``SEARCH_NO_CANDIDATE`` where none of its
     candidates meets the time (the best candidate in the record: the fallbacks start from it)."""
+    veh, sec = borrowed(veh), borrowed(sec)
     pr = feasible_p_range(veh, sec, length, q, target_t, lim)
     n = pr.simulations
     if pr.status != SEARCH_OK:
@@ -727,6 +743,7 @@ def optimise_section_paper(veh, sec, length, q, target_t, soc0, balance, lim, so
 def optimise_section_fallback(veh, sec, length, q, target_t, soc0, balance, lim, soc_goal, prior):
     """The fallbacks of :func:`optimise_section` after the paper's search (``prior``, status
     ``SEARCH_NO_CANDIDATE``) met the time with no candidate."""
+    veh, sec = borrowed(veh), borrowed(sec)
     n, it, p = prior.simulations, prior.iterations, prior.p_va
     # no candidate met the time (the search assumed time monotone in p_va and s_cr, or its p_va range
     # shrank below p_tol): bracket what is feasible instead -- the search along s_cr, then a crossing
@@ -787,6 +804,7 @@ def optimise_braking(veh, sec, length, target_t, soc0, lim, soc_goal=-1.0, fallb
 
     Returns a ``BrakingResult``.
     """
+    veh, sec = borrowed(veh), borrowed(sec)
     max_steps, q_tol = lim.max_steps, lim.q_tol
     tveh = timing_record(veh)  # the q bisection needs times only
     inner = SearchLimits(max_steps, lim.p_floor, 1.0, lim.p_tol, q_tol, lim.t_tol, lim.s_cr_tol_m, lim.x_tol,

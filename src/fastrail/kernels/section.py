@@ -36,6 +36,7 @@ import math
 import numpy as np
 
 from ._jit import jit, jit_inline
+from .borrow import borrowed
 from .families import FAMILY_HYBRID, FAMILY_HYDRO, family_of, has_effort_curve
 from .codes import ACCEL, BRAKE, BRAKE_WEAK, COAST, CRUISE, OK, OVERRUN, SRC_BATTERY, SRC_GENSET, STALL, STEP_CAP
 from .braking import (
@@ -995,17 +996,18 @@ def simulate(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec):
     Returns a :class:`~fastrail.kernels.params.RunTotals` (its ``cost``: fuel [kg] or energy [J] by
     family, see ``kernels.params``).
     """
-    return simulate_from(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec, rec, rec)
+    return simulate_from(borrowed(veh), borrowed(sec), length, p_va, s_cr, q, x, soc0, max_steps, rec, rec, rec)
 
 
 @jit
 def run(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps):
     """``simulate`` without a trajectory record."""
     empty = np.empty((NREC, 0))
-    return simulate_from(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, empty, empty, empty)
+    return simulate_from(borrowed(veh), borrowed(sec), length, p_va, s_cr, q, x, soc0, max_steps, empty, empty, empty)
 
 
 @jit
 def run_from(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, start, keep):
     """``simulate_from`` without a trajectory record: the searches' restart of a run (``kernels.search``)."""
-    return simulate_from(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, np.empty((NREC, 0)), start, keep)
+    return simulate_from(borrowed(veh), borrowed(sec), length, p_va, s_cr, q, x, soc0, max_steps, np.empty((NREC, 0)), start,
+                         keep)
