@@ -141,3 +141,13 @@ def test_repeated_library_calls_return_the_same(name):
                 assert a == b or (a != a and b != b), f.name  # NaN where no battery
     assert len(results[0].trajectory) < len(longer.trajectory)
     assert results[0].trajectory.t_s[-1] + results[0].trajectory.dt_s[-1] == pytest.approx(results[0].time_s)
+
+
+def test_chosen_settings_are_made_once_and_equal_a_replace():
+    s = fastrail.SearchSettings(p_tol=2e-4)
+    chosen = s.choose("curve", "paper")
+    assert chosen is s.choose("curve", "paper")  # not validated again on every library call
+    assert chosen == dataclasses.replace(s, braking="curve", method="paper")
+    assert s.choose(None, "eco") == dataclasses.replace(s, method="eco", braking=None)
+    with pytest.raises(fastrail.FastrailError, match="method must be one of"):
+        s.choose(None, "fast")

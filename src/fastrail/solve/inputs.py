@@ -1,6 +1,7 @@
 """Coercion and validation of the API's inputs, once: vehicles and tracks by name or object, search
 settings, worker counts, reserves, the planner's factors, climbability of every subsection."""
 
+import functools
 import math
 from dataclasses import dataclass, replace
 
@@ -142,7 +143,13 @@ class SearchSettings:
             check_braking(braking)
         if method is None:
             method = "paper" if braking == "paper" else self.method
-        return replace(self, method=method, braking=braking)
+        return _replaced(self, method, braking)
+
+
+@functools.lru_cache(maxsize=64)
+def _replaced(settings, method, braking):
+    # the settings are frozen: a library call in a loop (evaluate_section) need not validate them again
+    return replace(settings, method=method, braking=braking)
 
 
 PAPER_SETTINGS = SearchSettings(method="paper")  # the paper's method, bit for bit (Tables I and II)
