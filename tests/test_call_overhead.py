@@ -151,3 +151,28 @@ def test_chosen_settings_are_made_once_and_equal_a_replace():
     assert s.choose(None, "eco") == dataclasses.replace(s, method="eco", braking=None)
     with pytest.raises(fastrail.FastrailError, match="method must be one of"):
         s.choose(None, "fast")
+
+
+def test_records_with_curves_are_kept_per_thread_and_runs_do_not_depend_on_what_ran_before():
+    import threading
+
+    from fastrail.kernels.pack_braking import packed_section
+    from fastrail.kernels.section import run
+
+    vehicle = fastrail.load_vehicle("vt642")
+    sec = fastrail.load_track("maintalbahn").sections[5]  # a limit drop: coasting curves that move with p_va
+    kept = packed_section(sec, vehicle, "eco")
+    assert packed_section(sec, vehicle, "eco") is kept
+    assert packed_section(sec, vehicle, "curve") is not kept
+    other = []
+    worker = threading.Thread(target=lambda: other.append(packed_section(sec, vehicle, "eco")))
+    worker.start()
+    worker.join()
+    assert other[0] is not kept  # a run rebuilds its record's curves in place: never two threads on one
+    veh, steps = pack_vehicle(vehicle), 2000
+    for p_va in (1.6, 0.9, 1.3):  # the drop's coasting curve ends elsewhere at each
+        run(veh, kept, sec.length_m, p_va, 0.8 * sec.length_m, 1.0, 0.0, 0.5, steps)
+    for p_va in (1.3, 1.1, 0.8):
+        fresh = packed_section(dataclasses.replace(sec), vehicle, "eco")  # another object: a new record
+        args = (sec.length_m, p_va, 0.8 * sec.length_m, 1.0, 0.0, 0.5, steps)
+        assert run(veh, kept, *args) == run(veh, fresh, *args)

@@ -12,6 +12,7 @@ lowers the limit there to the speed it holds.
 
 import dataclasses
 import math
+import threading
 
 import numpy as np
 from scipy.optimize import brentq
@@ -49,6 +50,8 @@ ECO_KINDS = ("eco", "eco-drops")
 # the top speed and the time price of the drops' coast-to-brake speed grows (kernels.coasting), up to
 # braking nearly from the hold speed (W / V = 0.97 for the test vehicles at 2)
 ECO_P_CEIL = 2.0
+_PACKED = threading.local()  # packed_section's records with curves, per thread
+_PACKED_MAX = 256  # records kept per thread (~45 kB each on the built-in line), all dropped when full
 
 
 def check_braking(braking):
@@ -77,9 +80,32 @@ def packed_section(section, vehicle, braking="paper", q=1.0):
     """The packed section record (``kernels.section_records``) of ``section`` for ``braking``: :func:`fastrail.kernels.pack.pack_section` for
     ``"paper"``; for ``"curve"`` that plus the curve tables, built for ``vehicle`` at ``q``; for
     ``"eco"`` (a SECTION_KINDS value: the eco regime family) that plus the coasting curves (``"eco-drops"``:
-    of the limit drops only, no descent's)."""
+    of the limit drops only, no descent's).
+
+    The records with curves are kept per thread for the same ``section`` and ``vehicle`` objects, ``braking``
+    and ``q``: building their curves was ~10 % of a warm eco journey (137 records a Hybrid 1 journey). A
+    run rebuilds a record's curves in place where its key differs (``kernels.braking.ensure_curves``,
+    ``kernels.coasting.ensure_coast``; the same curves, bit for bit, whatever it held before), so one
+    record must not run on two threads at once: hence per thread."""
     if braking not in SECTION_KINDS:
         check_braking(braking)
+    if braking == "paper":
+        return _packed_section(section, vehicle, braking, q)
+    table = getattr(_PACKED, "table", None)
+    if table is None:
+        table = _PACKED.table = {}
+    key = (id(section), id(vehicle), braking, q)
+    hit = table.get(key)
+    if hit is not None and hit[0] is section and hit[1] is vehicle:
+        return hit[2]
+    sec = _packed_section(section, vehicle, braking, q)
+    if len(table) >= _PACKED_MAX:
+        table.clear()
+    table[key] = (section, vehicle, sec)  # the objects held: their ids are not reused while it stands
+    return sec
+
+
+def _packed_section(section, vehicle, braking, q):
     section = held_section(section, vehicle) if q == 1.0 else held_section.__wrapped__(section, vehicle, q)
     base = pack_section(section)
     if braking == "paper":
