@@ -166,7 +166,10 @@ def optimise(vehicle, track, reserve=0.10, n_jobs=2, settings=None, q=1.0, optim
         The line, or a built-in name / TOML path for :func:`load_track`.
     reserve : float
         Running-time reserve per subsection as a fraction of its time-optimal running time
-        (0.10 = 10 %) [-].
+        (0.10 = 10 %) [-]. The time-optimal run is the method's own: the eco default brakes along the
+        real braking curves, which stop sooner than the paper's constant deceleration, so at one reserve
+        its timetable is shorter than ``method="paper"``'s (Hybrid 1 on the built-in line: 0.2-0.6 s a
+        subsection). To compare methods, give both the same ``running_times_s``.
     n_jobs : int
         Parallel threads (-1: one per subsection).
     settings : SearchSettings, optional
