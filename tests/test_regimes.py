@@ -5,11 +5,12 @@ real braking curves) but where the run meets the coasting curve of a limit drop 
 along it into the drop (``kernels.coasting``) instead of cruising on and braking, and it never brakes
 to hold a speed below the limit: where holding it would need the brake (a descent steeper than the
 coasting equilibrium) or the train runs above it, it rolls freely, braking only at the limit, until it
-is back at the hold speed; ahead of a steep descent it coasts along the curve that reaches the descent's
-foot at the limit. Checked here: on the 6 km line with an 80 km/h drop, on an 8 km line with a
-2.5 % descent and on a hump it is within 1 % of the DP optimum and never worse than the paper's
-family, where the paper's is several % (the descent: 31-67 %) above; limits and the stop hold; the
-twin equals the kernel; on level track without drops it is the curve method's paper family exactly.
+is back at the hold speed; ahead of a steep descent it coasts from the descent's locus of coasting
+points (``kernels.coasting.build_descent_locus``, ``tests/test_descent_locus.py``). Checked here: on
+the 6 km line with an 80 km/h drop, on an 8 km line with a 2.5 % descent, a hump and a dip, at reserves
+of 5-20 %, it is within 1 % of the DP optimum and never worse than the paper's family, where the
+paper's is several % (the descent: 10-67 %) above; limits and the stop hold; the twin equals the
+kernel; on level track without drops it is the curve method's paper family exactly.
 """
 
 import numpy as np
@@ -72,9 +73,10 @@ def test_method_is_checked():
 
 
 def test_eco_takes_the_cheapest_of_its_variants_per_subsection():
-    """On the dip at a 5 % reserve coasting ahead of the descent to its foot's limit costs more than not
-    coasting ahead (measured +9.8 % and +6.5 % above the DP): ``optimise`` takes the cheaper, and never more
-    than the eco family without it or the paper's family on the braking curves."""
+    """On the dip at a 5 % reserve ``optimise`` takes the cheapest of the eco family with and without
+    coasting ahead of the descent and the paper's family on the braking curves. Coasting ahead along the
+    coast of Pontryagin's conditions (``kernels.coasting.descent_entry``) wins there: measured 6.7 % below
+    the variant without it (before, coasting to reach the foot at the limit cost 3 % more than not)."""
     vehicle = VEHICLES["simple"]
     t = fastrail.time_optimal(vehicle, DIP, method="paper").sections[0].time_s * 1.05
     eco = fastrail.optimise(vehicle, DIP, running_times_s=[t], n_jobs=1, method="eco").sections[0]
@@ -83,8 +85,11 @@ def test_eco_takes_the_cheapest_of_its_variants_per_subsection():
     curve = fastrail.optimise(vehicle, DIP, running_times_s=[t], n_jobs=1, braking="curve", method="paper").sections[0]
     assert eco.energy_j <= drops.energy_j and eco.energy_j <= curve.energy_j
     assert abs(eco.time_s - t) <= fastrail.SearchSettings().time_tol_s
-    # and the trajectory is the chosen variant's run: its own totals
-    assert eco.energy_j == pytest.approx(drops.energy_j, rel=1e-12)
+    assert eco.energy_j < 0.97 * drops.energy_j, eco.energy_j / drops.energy_j
+    # and it does coast ahead: no traction from 1000 m, over the 500 m before the descent (1500 m) and on it
+    tr = eco.trajectory
+    ahead = (tr.s_m > 1000.0) & (tr.s_m < 2900.0)
+    assert np.all(tr.traction_force_n[ahead] < 1e-6)
 
 
 def drop_runs(name, reserve):
@@ -170,19 +175,10 @@ def graded_runs(track, reserve):
     return t, paper, eco, optimal_reference(vehicle, track, 0, t, grid=GRID)
 
 
-NOT_YET = ("at a tight time the optimum coasts ahead of the descent less far: it leaves the descent below the limit, "
-           "where the family's one coasting curve per descent reaches the foot at the limit (or, on a descent too "
-           "long to coast into, enters it at the hold speed); a coasting point of its own is not built yet")
-
 
 @pytest.mark.parametrize("track, reserve", [
     (DESCENT, 0.10), (DESCENT, 0.20), (HUMP, 0.05), (HUMP, 0.10), (DIP, 0.20),
-    # measured (bench/real_lines.py): the descent at 5 %: eco +4.6 % above the DP (the paper's family
-    # +9.5 %); the dip at 5 % and 10 %: eco +6.5 % (its variant without coasting ahead of the descent) and
-    # +1.03 % (the paper's +10.2 % and +18.6 %)
-    pytest.param(DESCENT, 0.05, marks=pytest.mark.xfail(strict=True, reason=NOT_YET)),
-    pytest.param(DIP, 0.05, marks=pytest.mark.xfail(strict=True, reason=NOT_YET)),
-    pytest.param(DIP, 0.10, marks=pytest.mark.xfail(strict=True, reason=NOT_YET)),
+    (DESCENT, 0.05), (DIP, 0.05), (DIP, 0.10),
 ], ids=["descent-10", "descent-20", "hump-5", "hump-10", "dip-20", "descent-5", "dip-5", "dip-10"])
 def test_eco_rolls_down_steep_descents_near_the_optimum(track, reserve):
     """Where the paper's family holds its speed with the brake downhill (measured 31 % and 67 % above the

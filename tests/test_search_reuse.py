@@ -30,6 +30,10 @@ GRADED = fastrail.Track(
     return_journey=False,
 )
 
+# a 2.5 % descent: the eco family coasts ahead of it from its locus of coasting points and rolls to its foot
+DESCENT = fastrail.Track(stations_m=[0.0, 8000.0], speed_limits=[(0.0, 8000.0, 100 * KMH)],
+                         gradients=[(2000.0, 5000.0, -0.025)], return_journey=False)
+
 
 def _vehicles():
     return {
@@ -65,7 +69,7 @@ def _bisection_like(length, rng):
 @pytest.mark.parametrize("name", sorted(VEHICLES))
 @pytest.mark.parametrize("track,index,braking", [(MAINTAL, 3, "paper"), (MAINTAL, 12, "curve"),
                                                  (GRADED, 0, "paper"), (GRADED, 0, "curve"),
-                                                 (GRADED, 0, "eco")])
+                                                 (GRADED, 0, "eco"), (DESCENT, 0, "eco")])
 def test_restart_equals_a_run_from_departure(name, track, index, braking):
     veh, sec, length, soc0, x, n = _case(name, track, index, braking)
     rng = np.random.default_rng(7)

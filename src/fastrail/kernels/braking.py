@@ -93,17 +93,14 @@ def _limit_at(x, lim_x, lim_v):
 
 @jit
 def integrate_curve(x_end, v_end, h, f_cap, p_cap, q, mass_g, rc, rl, rq, inv_meff, grd_x, grd_g, lim_x, lim_v,
-                    v_top, w_out, off, cap, w_floor=-1.0, stride=1):
+                    v_top, w_out, off, cap, stride=1):
     """Integrate one curve backward from (x_end, v_end) into ``w_out[off:off + n]`` (v^2 at x_end - k h).
 
     RK4 in w = v^2 over each cell, split where a gradient piece starts. The curve ends one node past
     V_TOP_MARGIN * v_top or past the section start. Returns (n nodes, status, x, v, grade): status
     BUILD_BRAKE_WEAK where the brake cannot hold the train at any speed on a gradient the curve
     reaches at a speed the train may run there (at or below the limit), with the place; where it
-    holds it only below the curve's speed, the curve falls backward toward that speed. With ``w_floor >= 0`` (a coasting curve through a descent,
-    ``kernels.coasting``) a deceleration that is not positive is followed instead (v^2 falls backward)
-    and the curve ends where v^2 falls below ``w_floor`` or where a climb starts (coasting up a climb
-    to reach a descent costs more time than the descent gives back). With ``stride`` > 1 one RK4 step
+    holds it only below the curve's speed, the curve falls backward toward that speed. With ``stride`` > 1 one RK4 step
     spans ``stride`` cells where no gradient piece starts inside them, the nodes between linear in v^2
     (a coasting curve rebuilt at every p_va, ``kernels.coasting``: its v^2 departs from a chord by ~1e-6
     of it over 32 m; a braking curve's, steeper, is built cell by cell).
@@ -126,14 +123,11 @@ def integrate_curve(x_end, v_end, h, f_cap, p_cap, q, mass_g, rc, rl, rq, inv_me
         while p > p_cell:
             lo = max(p_cell, grd_x[i_g]) if i_g > 0 else p_cell
             g = grd_g[i_g]
-            if w_floor >= 0.0 and g > 0.0:
-                w = -1.0  # a climb: the curve ends
-                break
             cos_g = 1.0 / math.sqrt(1.0 + g * g)
             f_grad = mass_g * g * cos_g
             span = p - lo
             k1 = 2.0 * decel_m_s2(math.sqrt(w), f_cap, p_cap, q, f_grad, cos_g, rc, rl, rq, inv_meff)
-            if k1 <= 0.0 and w_floor < 0.0 and (
+            if k1 <= 0.0 and (
                     w <= 0.0 or decel_m_s2(0.0, f_cap, p_cap, q, f_grad, cos_g, rc, rl, rq, inv_meff) <= 0.0):
                 # the brake cannot hold the train here at any speed; where it holds it at a lower speed
                 # (a power-capped electric brake grows as v falls) the curve is followed instead: v^2
@@ -157,8 +151,6 @@ def integrate_curve(x_end, v_end, h, f_cap, p_cap, q, mass_g, rc, rl, rq, inv_me
             # faster than the limit here: the train is never on this part, the curve ends
             w_out[off + n] = NO_CURVE_W
             return n + 1, BUILD_OK, 0.0, 0.0, 0.0
-        if w < w_floor:
-            break  # through a descent: too slow to coast into it from here, or a climb
         for i in range(1, m):
             w_out[off + n + i - 1] = w_prev + (w - w_prev) * (i / m)
         w_out[off + n + m - 1] = w

@@ -9,15 +9,30 @@ governs. The stop has no coasting curve: it keeps the paper's structure (cruise 
 brake along the real braking curve).
 
 Ahead of a steep descent (one on which coasting at the limit still speeds the train up,
-:func:`descent_feet`) the train coasts too: the curve of coasting backward from (the descent's foot,
-its limit) runs through the descent (v falls backward, down to V_FLOOR_M_S) and rises before it (up to
-where a climb starts: coasting up a climb to reach a descent costs more time than it saves), so a
-train holding its speed meets it ahead of the descent, coasts into the descent below the hold speed
-and reaches the foot at the limit without braking (the gravity it would have braked away drives it
-instead; MARECO's coasting ahead of "accelerating slopes" is the same idea). The foot is a coasting
-target among the section's braking targets (``coast_foot``), with a braking curve of one node (never
-met). A descent too long to coast into (the curve falls to V_FLOOR_M_S within it) is entered at the
-hold speed; the train then rolls on it, braking only at the limit.
+:func:`descent_feet`) the train coasts too, from where Pontryagin's conditions put the coasting point
+at the family's time price lambda (Khmelnitsky 2000; Howlett, Pudney, Vu 2009; MARECO's coasting ahead
+of "accelerating slopes" is the same idea). Along a coast the adjoint eta of the speed obeys
+
+    d(eta)/dx = (eta psi(v) - lambda) / (k1 m v^3),   psi(v) = v^2 R'(v),
+
+eta = 1 where full power or a hold turns into the coast, and the coast ends either where it reaches
+the limit on the descent, where the brake takes over (eta = 0: a brake that recovers nothing), or --
+leaving the foot below the limit -- where it is back at the hold speed and the hold resumes (eta = 1).
+The coasts through a descent are ordered by their (virtual) speed at the foot; the start of each of
+SHOOT_TRIALS of them, found by integrating eta backward from its end, is a point of the descent's
+*locus* (:func:`build_descent_locus`), stored as a curve of the section (v^2 on the curve grid, linear
+between the points). It falls along s: a faster train coasts earlier. A train under power or holding its
+speed that meets it from below rolls freely from there (``floating`` in ``kernels.section``) at least to
+the foot, braking only at the limit, until it is back at the hold speed; where it meets no point of
+the locus (at a low time price no coast of the family meets the conditions: the hold speed is left
+behind before eta reaches 1) it enters the descent under power and rolls there. On the 8 km line with
+a 2.5 % descent at a 5 % reserve the train coasts from 91 km/h 1.1 km before the descent, reaches the
+limit 0.8 km down it and holds the limit after the foot (the DP reference: from 90 km/h ~1 km before,
+the limit ~1 km down, the same hold). The foot is a target of the section (``coast_foot``) with a
+braking curve of one node (never met); the locus is its "coasting curve", ending (``coast_x_m``,
+``coast_v_m_s``) at the point nearest the descent, and met as a wall (a powered train above it coasts
+at once), by powered running only. lambda is psi(p_va x the top speed): the eco searches take p_va up to
+ECO_P_CEIL on a section with a descent, where above 1 only the price grows.
 
 Into a limit drop the train coasts and then brakes where time is dear: the coasting curve ends on the
 drop's braking curve at the coast-to-brake speed W (:func:`drop_brake_speed`), from where the train
@@ -56,16 +71,286 @@ from ._jit import jit, jit_inline
 from .braking import BUILD_OK, KEY_Q, LAW_STEP, LAW_V_TOP, NO_CURVE_W, curve_parts, integrate_curve, section_parts
 from .section_records import METHOD_ECO, is_curve_type, uses_coast, uses_curves
 
-# a descent's coasting curve ends where it falls below this speed [m/s] (as slow as a coasting train may run)
+# the slowest a coast ahead of a descent may run [m/s] (build_descent_locus)
 V_FLOOR_M_S = 1.0
-# a descent's foot is a coasting target this share of v^2 below the limit: the chord between step ends
-# departs from a curve by ~1e-5 of it where a gradient cuts a step, and the foot is a gradient piece start
+# a descent's foot is a coasting target this share of v^2 below the limit: the limit the coasts ahead of
+# it reach on the descent (build_descent_locus), so that one met at the limit is never above it
 FOOT_W_MARGIN = 1e-4
 # RK4 steps of a coasting curve that moves with p_va span this many grid cells (braking.integrate_curve)
 MOVED_STRIDE = 32
 # coast_key layout: the body, the braking curves' q and the run's speeds the curves were built for
 CK_MEFF, CK_MASS_G, CK_RC, CK_RL, CK_RQ, CK_Q, CK_V_PRICE, CK_V_HOLD = 0, 1, 2, 3, 4, 5, 6, 7
 N_COAST_KEY = 8
+
+
+# the locus of a descent's coasting points (:func:`build_descent_locus`): the shoot's step [m] (midpoint
+# steps: eta's error ~(32 m / 1 km)^2), the trial coasts, the halvings that find the fastest one, and the
+# highest virtual foot speed tried (times the limit at the foot)
+SHOOT_DX_M = 32.0
+SHOOT_TRIALS = 16
+SHOOT_HALVINGS = 14
+SHOOT_R_TOP = 4.0
+# the scan for the band of coasts that start where the train may be powered, and its edges' halvings
+SHOOT_SCAN = 64
+SHOOT_EDGE_HALVINGS = 10
+
+
+@jit_inline
+def _coast_accel(v, g, mass_g, rc, rl, rq, inv_meff):
+    """Acceleration [m/s^2] of a coasting train at ``v`` on the gradient ``g`` (resistance and gravity)."""
+    cos_g = 1.0 / math.sqrt(1.0 + g * g)
+    return -(rc * cos_g + rl * v + rq * v * v + mass_g * g * cos_g) * inv_meff
+
+
+@jit_inline
+def _eta_rates(v, lam, rl, rq, inv_meff):
+    """(alpha, beta) of the adjoint's d(eta)/dx = alpha eta - beta along a coast at ``v``."""
+    inv = inv_meff / (v * v * v)
+    return v * v * (rl + 2.0 * rq * v) * inv, lam * inv
+
+
+@jit_inline
+def _step_behind(x, i, x_lo, grd_x, grd_g):
+    """(piece, gradient, step, end) of a backward shoot step from ``x``: SHOOT_DX_M, cut where the
+    gradient piece just behind ``x`` (grd_x[i] < x <= grd_x[i + 1], walked from ``i``) starts or at ``x_lo``."""
+    while i > 0 and grd_x[i] >= x:
+        i -= 1
+    while i + 1 < grd_x.shape[0] and grd_x[i + 1] < x:
+        i += 1
+    h = SHOOT_DX_M
+    x_new = x - h
+    lo = max(grd_x[i], x_lo) if i > 0 else x_lo
+    if x_new < lo:
+        x_new = lo
+        h = x - lo
+    return i, grd_g[i], h, x_new
+
+
+@jit_inline
+def _step_ahead(x, i, grd_x, grd_g):
+    """(piece, gradient, step, end) of a forward shoot step from ``x``: SHOOT_DX_M, cut where the next
+    gradient piece starts (the piece holding ``x``: grd_x[i] <= x < grd_x[i + 1], walked from ``i``)."""
+    while i + 1 < grd_x.shape[0] and grd_x[i + 1] <= x:
+        i += 1
+    while i > 0 and grd_x[i] > x:
+        i -= 1
+    h = SHOOT_DX_M
+    x_new = x + h
+    if i + 1 < grd_x.shape[0] and grd_x[i + 1] < x_new:
+        x_new = grd_x[i + 1]
+        h = x_new - x
+    return i, grd_g[i], h, x_new
+
+
+@jit
+def _eta_after_foot(x_foot, r, v_post, x_end, lam, mass_g, rc, rl, rq, inv_meff, grd_x, grd_g):
+    """The adjoint eta at the foot of a coast that leaves it at ``r`` and rolls on until it is back at
+    the hold speed ``v_post``, where eta = 1 (the hold resumes); NaN where it is not back before ``x_end``.
+    eta is affine along the coast, eta(x) = A eta(foot) - B, so one forward pass gives eta(foot). Steps
+    of SHOOT_DX_M, cut where a gradient piece starts."""
+    x, w, a_m, b_m = x_foot, r * r, 1.0, 0.0
+    i = 0
+    while x < x_end:
+        i, g, h, x_new = _step_ahead(x, i, grd_x, grd_g)
+        w_mid = w + _coast_accel(math.sqrt(w), g, mass_g, rc, rl, rq, inv_meff) * h
+        if w_mid <= V_FLOOR_M_S * V_FLOOR_M_S:
+            return math.nan
+        v_mid = math.sqrt(w_mid)
+        w_new = w + 2.0 * _coast_accel(v_mid, g, mass_g, rc, rl, rq, inv_meff) * h
+        al, be = _eta_rates(v_mid, lam, rl, rq, inv_meff)
+        if w_new <= v_post * v_post:
+            f = (w - v_post * v_post) / (w - w_new)  # the hold speed within the step
+            a_m += al * a_m * f * h
+            b_m += (al * b_m + be) * f * h
+            return (1.0 + b_m) / a_m
+        a_m += al * a_m * h
+        b_m += (al * b_m + be) * h
+        w = w_new
+        x = x_new
+    return math.nan
+
+
+@jit
+def _start_back(x, v, eta, lam, v_hold, x_lo, mass_g, rc, rl, rq, inv_meff, grd_x, grd_g, lim_x, lim_v):
+    """(x, v) where a coast that ends at (``x``, ``v``) with the adjoint ``eta`` starts: followed backward
+    to where eta reaches 1 -- where full power or a hold turns into the coast (Khmelnitsky 2000; Howlett,
+    Pudney, Vu 2009). NaN where it would start faster than the train may run there (the hold speed
+    ``v_hold``) or on track where coasting speeds the train up, or where it runs above the limit, below
+    V_FLOOR_M_S or before ``x_lo`` first. Steps of SHOOT_DX_M, cut where a gradient piece starts."""
+    w = v * v
+    if eta >= 1.0:
+        return math.nan, math.nan
+    i = 0
+    k = 0
+    while x > x_lo:
+        i, g, h, x_new = _step_behind(x, i, x_lo, grd_x, grd_g)
+        a0 = _coast_accel(v, g, mass_g, rc, rl, rq, inv_meff)
+        w_mid = w - a0 * h
+        if w_mid <= V_FLOOR_M_S * V_FLOOR_M_S:
+            return math.nan, math.nan
+        v_mid = math.sqrt(w_mid)
+        w_new = w - 2.0 * _coast_accel(v_mid, g, mass_g, rc, rl, rq, inv_meff) * h
+        if w_new <= V_FLOOR_M_S * V_FLOOR_M_S:
+            return math.nan, math.nan
+        al, be = _eta_rates(v_mid, lam, rl, rq, inv_meff)
+        eta_new = eta - (al * eta - be) * h
+        f = 1.0
+        if eta_new >= 1.0:
+            if a0 >= 0.0:
+                # it would start where coasting speeds the train up (on the descent): there the eco
+                # family rolls freely anyway, no point of the locus
+                return math.nan, math.nan
+            f = (1.0 - eta) / (eta_new - eta)
+        x_a = x - f * h
+        w_a = w + f * (w_new - w)
+        while k < lim_x.shape[0] - 1 and lim_x[k + 1] <= x_a:
+            k += 1
+        while k > 0 and lim_x[k] > x_a:
+            k -= 1
+        # above the limit the coast is no train's; it starts at most at the hold speed (or the limit)
+        if w_a > lim_v[k] * lim_v[k]:
+            return math.nan, math.nan
+        if eta_new >= 1.0 or (a0 < 0.0 and w_a > v_hold * v_hold):
+            # (above the hold speed where coasting slows the train, it started faster still)
+            if w_a > v_hold * v_hold:
+                return math.nan, math.nan
+            return x_a, math.sqrt(w_a)
+        eta = eta_new
+        w = w_new
+        v = math.sqrt(w)
+        x = x_new
+    return math.nan, math.nan
+
+
+@jit
+def _limit_crossing(r, x_foot, v_t, x_lo, mass_g, rc, rl, rq, inv_meff, grd_x, grd_g):
+    """Where a coast whose unconstrained speed at the foot would be ``r`` (above the limit ``v_t``) passes
+    the limit on the descent, followed backward; NaN where it is still above it off the descent."""
+    x, w = x_foot, r * r
+    wt = v_t * v_t
+    i = 0
+    while x > x_lo:
+        i, g, h, x_new = _step_behind(x, i, x_lo, grd_x, grd_g)
+        a0 = _coast_accel(math.sqrt(w), g, mass_g, rc, rl, rq, inv_meff)
+        if a0 <= 0.0:
+            return math.nan
+        w_mid = w - a0 * h
+        if w_mid <= wt:
+            return x - (w - wt) / (2.0 * a0)  # within the first half step (a slow limit on a steep descent)
+        w_new = w - 2.0 * _coast_accel(math.sqrt(w_mid), g, mass_g, rc, rl, rq, inv_meff) * h
+        if w_new <= wt:
+            return x - h * (w - wt) / (w - w_new)
+        w = w_new
+        x = x_new
+    return math.nan
+
+
+@jit
+def _coast_start(r, x_foot, v_t, v_post, x_lo, x_hi, lam, v_hold, mass_g, rc, rl, rq, inv_meff, grd_x, grd_g,
+                 lim_x, lim_v):
+    """(x, v) where the coast whose (virtual) speed at the foot is ``r`` starts. At or below the limit
+    ``v_t`` it leaves the foot at r and is back at the hold speed with eta = 1; above it, it reaches the
+    limit at c on the descent, where the brake takes over (eta = 0: holding the limit with a brake that
+    recovers nothing)."""
+    if r <= v_t:
+        if r <= v_post:
+            return math.nan, math.nan
+        eta = _eta_after_foot(x_foot, r, v_post, x_hi, lam, mass_g, rc, rl, rq, inv_meff, grd_x, grd_g)
+        if math.isnan(eta):
+            return math.nan, math.nan
+        return _start_back(x_foot, r, eta, lam, v_hold, x_lo, mass_g, rc, rl, rq, inv_meff, grd_x, grd_g, lim_x,
+                           lim_v)
+    c = _limit_crossing(r, x_foot, v_t, x_lo, mass_g, rc, rl, rq, inv_meff, grd_x, grd_g)
+    if math.isnan(c):
+        return math.nan, math.nan
+    return _start_back(c, v_t, 0.0, lam, v_hold, x_lo, mass_g, rc, rl, rq, inv_meff, grd_x, grd_g, lim_x, lim_v)
+
+
+@jit
+def build_descent_locus(x_foot, v_t, v_price, v_hold, x_lo, x_hi, h, mass_g, rc, rl, rq, inv_meff, grd_x, grd_g,
+                        lim_x, lim_v, w_out, off, cap):
+    """Fill ``w_out[off:off + n]`` with the locus of the coasting points ahead of the steep descent whose
+    foot is (``x_foot``, limit ``v_t``), at the time price psi(``v_price``): v^2 at the nodes x_end - k h,
+    linear between the points of SHOOT_TRIALS coasts (module docstring). A train under power or holding
+    its speed that meets it from below starts to coast there. Returns (n nodes, x_end, v_end): the
+    locus' point nearest the descent; n = 0 where no coast of the family meets the conditions."""
+    lam = v_price * v_price * (rl + 2.0 * rq * v_price)  # psi(v_price) = v^2 R'(v): the time price [W]
+    if lam <= 0.0 or v_hold <= 0.0:
+        return 0, x_foot, v_t
+    k = 0
+    while k + 1 < lim_x.shape[0] and lim_x[k + 1] <= x_foot:
+        k += 1
+    v_post = min(v_hold, lim_v[k])
+    r_lo = min(v_post, v_t) * (1.0 + 1e-9)
+    # the fastest coast that still passes the limit on the descent
+    lo, hi = v_t, SHOOT_R_TOP * v_t
+    if not math.isnan(_limit_crossing(hi, x_foot, v_t, x_lo, mass_g, rc, rl, rq, inv_meff, grd_x, grd_g)):
+        lo = hi
+    else:
+        for _ in range(SHOOT_HALVINGS):
+            mid = 0.5 * (lo + hi)
+            if math.isnan(_limit_crossing(mid, x_foot, v_t, x_lo, mass_g, rc, rl, rq, inv_meff, grd_x, grd_g)):
+                hi = mid
+            else:
+                lo = mid
+    r_hi = lo
+    # the coasts that start where the train may be under power or holding lie in one band of r, often
+    # narrow (a few % of it): scanned, its edges bisected, and the trials spread over it
+    i0, i1 = -1, -1
+    for n_r in range(SHOOT_SCAN):
+        r = r_lo + (r_hi - r_lo) * n_r / (SHOOT_SCAN - 1)
+        if not math.isnan(_coast_start(r, x_foot, v_t, v_post, x_lo, x_hi, lam, v_hold, mass_g, rc, rl, rq, inv_meff,
+                                       grd_x, grd_g, lim_x, lim_v)[0]):
+            if i0 < 0:
+                i0 = n_r
+            i1 = n_r
+    if i0 < 0:
+        return 0, x_foot, v_t
+    r_a = r_lo + (r_hi - r_lo) * i0 / (SHOOT_SCAN - 1)
+    r_b = r_lo + (r_hi - r_lo) * i1 / (SHOOT_SCAN - 1)
+    for edge in range(2):
+        if (edge == 0 and i0 == 0) or (edge == 1 and i1 == SHOOT_SCAN - 1):
+            continue
+        good = r_a if edge == 0 else r_b
+        bad = r_lo + (r_hi - r_lo) * (i0 - 1 if edge == 0 else i1 + 1) / (SHOOT_SCAN - 1)
+        for _ in range(SHOOT_EDGE_HALVINGS):
+            mid = 0.5 * (good + bad)
+            if math.isnan(_coast_start(mid, x_foot, v_t, v_post, x_lo, x_hi, lam, v_hold, mass_g, rc, rl, rq, inv_meff,
+                                       grd_x, grd_g, lim_x, lim_v)[0]):
+                bad = mid
+            else:
+                good = mid
+        if edge == 0:
+            r_a = good
+        else:
+            r_b = good
+    px = np.empty(SHOOT_TRIALS)
+    pw = np.empty(SHOOT_TRIALS)
+    m = 0
+    for n_r in range(SHOOT_TRIALS):
+        # from the slowest coast to the fastest: their starts move back and up
+        r = r_a + (r_b - r_a) * n_r / (SHOOT_TRIALS - 1)
+        xa, va = _coast_start(r, x_foot, v_t, v_post, x_lo, x_hi, lam, v_hold, mass_g, rc, rl, rq, inv_meff, grd_x,
+                              grd_g, lim_x, lim_v)
+        # a locus that falls along s: each start before and above the one of the slower coast
+        if not math.isnan(xa) and (m == 0 or (xa < px[m - 1] and va * va > pw[m - 1])):
+            px[m] = xa
+            pw[m] = va * va
+            m += 1
+    if m < 2:
+        return 0, x_foot, v_t
+    x_end = px[0]
+    n = 0
+    i = 0
+    while n < cap:
+        xn = x_end - n * h
+        if xn < px[m - 1]:
+            break
+        while i + 2 < m and px[i + 1] > xn:
+            i += 1
+        w_out[off + n] = pw[i] + (pw[i + 1] - pw[i]) * (px[i] - xn) / (px[i] - px[i + 1])
+        n += 1
+    return n, x_end, math.sqrt(pw[0])
 
 
 def descent_feet(sec, length_m, mass_g, rc, rl, rq, v_max):
@@ -180,16 +465,25 @@ def build_coast_curves(sec, meff, mass_g, rc, rl, rq, v_price, v_hold):
                         v_top = v_lim
                         stride = MOVED_STRIDE
                         break
+        if foot[j] == 1.0:
+            # ahead of a steep descent: the locus of its coasting points at this price, rebuilt whenever
+            # the price or the hold speed moves (the key)
+            x_lo = tgt_x[j - 1] if j > 0 else 0.0
+            off = int(ooff[j])
+            n, cx[j], cv[j] = build_descent_locus(x0, v0, v_price, v_hold, x_lo, tgt_x[j + 1], h, mass_g, rc, rl, rq,
+                                                  inv_meff, grd_x, grd_g, lim_x, lim_v, ow, off,
+                                                  int(ooff[j + 1]) - off)
+            on[j] = n
+            continue
         if same_body and on[j] > 0 and cx[j] == x0 and cv[j] == v0:
             continue
         cx[j] = x0
         cv[j] = v0
         off = int(ooff[j])
         cap = int(ooff[j + 1]) - off
-        # a brake of zero force: resistance and gradient alone; a descent's foot: through the descent
-        w_floor = V_FLOOR_M_S * V_FLOOR_M_S if foot[j] == 1.0 else -1.0
+        # a brake of zero force: resistance and gradient alone
         n, _st, _x, _v, _g = integrate_curve(x0, v0, h, 0.0, 0.0, 0.0, mass_g, rc, rl, rq, inv_meff, grd_x, grd_g,
-                                            lim_x, lim_v, v_top, ow, off, cap, w_floor, stride)
+                                            lim_x, lim_v, v_top, ow, off, cap, stride)
         # st != BUILD_OK: coasting cannot slow the train there (a steep descent) -- the curve ends at its
         # last node (before it: NO_CURVE_W, never met) and the braking curve governs
         on[j] = n

@@ -46,9 +46,10 @@ HOLD_MARGIN = 1e-3  # a lowered limit lies this share below the speed the full b
 # coasting curves of the eco regime family (kernels.coasting)
 SECTION_KINDS = (*BRAKING_METHODS, "eco", "eco-drops")  # "eco-drops": no coasting ahead of descents
 ECO_KINDS = ("eco", "eco-drops")
-# the eco family's p_va searches reach this on a section with a limit drop: above 1 the hold speed stays
-# the top speed and the time price of the drops' coast-to-brake speed grows (kernels.coasting), up to
-# braking nearly from the hold speed (W / V = 0.97 for the test vehicles at 2)
+# the eco family's p_va searches reach this on a section with a limit drop or a steep descent: above 1
+# the hold speed stays the top speed and the time price grows (the drops' coast-to-brake speed, the
+# descents' coasting points: kernels.coasting), up to braking nearly from the hold speed (W / V = 0.97
+# for the test vehicles at 2)
 ECO_P_CEIL = 2.0
 _PACKED = threading.local()  # packed_section's records with curves, per thread
 _PACKED_MAX = 256  # records kept per thread (~45 kB each on the built-in line), all dropped when full
@@ -114,8 +115,8 @@ def _packed_section(section, vehicle, braking, q):
     body = pack_vehicle(vehicle).body
     foot = np.zeros(base[4].shape[0])
     if braking == "eco":
-        # the eco family also coasts into the foot of every steep descent (kernels.coasting): coasting
-        # targets among the braking targets, before the stop, with no braking curve of their own
+        # the eco family also coasts ahead of every steep descent (kernels.coasting): its foot is a
+        # coasting target among the braking targets, before the stop, with no braking curve of its own
         feet = feet_of(base, section, body)
         if feet:
             xs = np.concatenate([base[4][:-1], [x for x, _ in feet]])
@@ -195,8 +196,8 @@ def held_section(section, vehicle, q=1.0):
 
 def p_ceil_for(psec):
     """The highest p_va the searches of the packed section ``psec`` try: ECO_P_CEIL for the eco family on
-    a section with a limit drop (a target before the stop that is not a descent's foot), else 1."""
-    if type(psec) is CurveSection and int(psec.method[0]) == METHOD_ECO and np.any(psec.coast_foot[:-1] == 0.0):
+    a section with a limit drop or a steep descent (a target before the stop), else 1."""
+    if type(psec) is CurveSection and int(psec.method[0]) == METHOD_ECO and psec.coast_foot.shape[0] > 1:
         return ECO_P_CEIL
     return 1.0
 

@@ -137,7 +137,8 @@ ST_ENGAGED = 26
 ST_CONV = 27
 ST_COASTING_IN = 28
 ST_FLOATING = 29
-STATE_SIZE = 30
+ST_FLOAT_UNTIL = 30
+STATE_SIZE = 31
 
 EV_NONE = 0
 EV_SCR = 1  # cruise end reached -> coast
@@ -240,12 +241,15 @@ def simulate_from(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec, star
     eco = uses_coast(sec)
     ow, on_, ooff, foot, cx, cv = coast_parts(sec)
     # the hold speed fraction; above 1 (the eco family's searches reach 2) the hold speed stays the top
-    # speed and only the time price of the drops' coast-to-brake speed grows (kernels.coasting)
+    # speed and only the time price grows: the drops' coast-to-brake speed, the descents' coasting points
+    # (kernels.coasting)
     v_d = min(p_va, 1.0) * body.speed_max_m_s
     ensure_coast(sec, meff, body.mass_kg * body.gravity_m_s2, body.res_const_n, body.res_linear_n_s_m,
                  body.res_quad_n_s2_m2, p_va * body.speed_max_m_s, v_d)
     coasting_in = False  # coasting along a coasting curve (regime COAST) until its drop
     floating = False  # eco: rolling freely (regime COAST) where holding the speed would need the brake
+    float_until = 0.0  # eco: a coast ahead of a steep descent rolls on at least to its foot [m]
+    j_in = 0  # the coasting curve a phase meets (EV_COAST_IN)
     inv_1mpm = 1.0 / (1.0 - eng.aux_cooling_share)
     w_idle = eng.idle_speed_rad_s
     tq_inv, ct_inv, cy_inv = eng.full_load_inv_step_s_rad, tr.converter_torque_inv_step_s_rad, tr.converter_y_inv_step
@@ -309,7 +313,7 @@ def simulate_from(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec, star
         i_lim, i_grd, i_tgt, k = int(start[0, ST_I_LIM]), int(start[0, ST_I_GRD]), int(start[0, ST_I_TGT]), int(start[0, ST_K])
         departed, engaged = start[0, ST_DEPARTED] == 1.0, start[0, ST_ENGAGED] == 1.0
         conv, coasting_in = start[0, ST_CONV] == 1.0, start[0, ST_COASTING_IN] == 1.0
-        floating = start[0, ST_FLOATING] == 1.0
+        floating, float_until = start[0, ST_FLOATING] == 1.0, start[0, ST_FLOAT_UNTIL]
     keeping = keep.shape[0] == 1 and keep.shape[1] == STATE_SIZE
     # s_cr has decided something in this run (a test of it came out otherwise than for any larger
     # s_cr): from this step on the run is its own, and ``keep`` holds the state where it began
@@ -326,7 +330,7 @@ def simulate_from(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec, star
             keep[0, ST_I_LIM], keep[0, ST_I_GRD], keep[0, ST_I_TGT], keep[0, ST_K] = i_lim, i_grd, i_tgt, k
             keep[0, ST_DEPARTED], keep[0, ST_ENGAGED] = 1.0 if departed else 0.0, 1.0 if engaged else 0.0
             keep[0, ST_CONV], keep[0, ST_COASTING_IN] = 1.0 if conv else 0.0, 1.0 if coasting_in else 0.0
-            keep[0, ST_FLOATING] = 1.0 if floating else 0.0
+            keep[0, ST_FLOATING], keep[0, ST_FLOAT_UNTIL] = 1.0 if floating else 0.0, float_until
         if i_grd + 1 < n_grd and grd_x[i_grd + 1] <= s + EPS_X:
             while i_grd + 1 < n_grd and grd_x[i_grd + 1] <= s + EPS_X:
                 i_grd += 1
@@ -395,7 +399,7 @@ def simulate_from(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec, star
                 # limit is looked up, which a cruise needs
                 w_act = np.inf
                 for j in range(i_tgt, n_tgt - 1):
-                    if (cv[j] < v - EPS_V or foot[j] == 1.0) and cx[j] - s > EPS_X:
+                    if foot[j] == 0.0 and cv[j] < v - EPS_V and cx[j] - s > EPS_X:
                         wj = curve_w(s, cx[j], ow, int(ooff[j]), int(on_[j]), c_inv_h)
                         if wj < w_act:
                             w_act = wj
@@ -403,13 +407,7 @@ def simulate_from(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec, star
                 on_curve = False
                 if c_j >= 0:
                     vt2 = cv[c_j] * cv[c_j]
-                    if foot[c_j] == 1.0:
-                        # a descent's curve lies below its target speed on the descent and above it
-                        # before: the same share of the gap, either side (a train at the limit that met
-                        # the curve where it passes the limit is on it)
-                        on_curve = v * v - w_act >= -abs(w_act - vt2) * ON_CURVE_REL_TOL
-                    else:
-                        on_curve = v * v - vt2 >= (w_act - vt2) * (1.0 - ON_CURVE_REL_TOL)
+                    on_curve = v * v - vt2 >= (w_act - vt2) * (1.0 - ON_CURVE_REL_TOL)
                 if on_curve:
                     c_d = curve_chord(s, v, tau_rem, cx[c_j], cv[c_j], ow, int(ooff[c_j]), int(on_[c_j]), c_h, c_inv_h)
                 else:
@@ -427,7 +425,7 @@ def simulate_from(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec, star
                     if s > s_cr:
                         floating = False  # the coast to the stop goes on
                         decided = True
-                    elif a_free <= 0.0 and v <= vcap + EPS_V:
+                    elif a_free <= 0.0 and v <= vcap + EPS_V and s >= float_until:
                         floating = False
                         regime = CRUISE
                 elif regime == CRUISE and starts_floating(v, vcap, a_free):
@@ -605,8 +603,7 @@ def simulate_from(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec, star
                     tau = tb
                     ev = EV_VB if (a == -d_act or tgt_v[j_act] > 0.0) else EV_ZERO
             else:
-                if eco and coasting_in and a < 0.0 and foot[j_act] == 0.0:
-                    # (a descent's foot is reached by position: it starts a gradient piece, EV_PIECE)
+                if eco and coasting_in and a < 0.0:
                     tb = (v - cv[j_act]) / -a
                     if tb <= tau:
                         tau = tb
@@ -632,12 +629,16 @@ def simulate_from(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec, star
                     # powered running (or holding the limit with the brake) meets a limit drop's coasting
                     # curve (after its braking curves: a tie brakes)
                     for j in range(i_tgt, n_tgt - 1):
-                        if cx[j] > s + EPS_X:
+                        # a descent's locus of coasting points is met by powered running only, as a wall: a
+                        # train above it coasts at once
+                        if cx[j] > s + EPS_X and (foot[j] == 0.0 or (not floating and (regime == ACCEL
+                                                                                        or regime == CRUISE))):
                             tx = curve_crossing(s, v, a, tau, cx[j], cv[j], ow, int(ooff[j]), int(on_[j]), c_h, c_inv_h,
-                                                True)
+                                                foot[j] == 0.0)
                             if tx < tau:
                                 tau = tx
                                 ev = EV_COAST_IN
+                                j_in = j
                 if a < 0.0 and v + a * tau < 0.0:
                     tau = -v / a
                     ev = EV_ZERO
@@ -883,6 +884,12 @@ def simulate_from(veh, sec, length, p_va, s_cr, q, x, soc0, max_steps, rec, star
                 regime = BRAKE
                 coasting_in = False
                 floating = False
+            elif ev == EV_COAST_IN and foot[j_in] == 1.0:
+                # a coasting point ahead of a steep descent: roll freely from here to its foot at least,
+                # braking only at the limit (kernels.coasting.build_descent_locus)
+                regime = COAST
+                floating = True
+                float_until = tgt_x[j_in]
             elif ev == EV_COAST_IN:
                 regime = COAST
                 coasting_in = True

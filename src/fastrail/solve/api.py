@@ -46,8 +46,8 @@ def evaluate_section(vehicle, track, index, p_va, target_time_s=None, x=0.0, q=1
         0-based subsection in journey order (forth, then back).
     p_va : float
         Desired-speed fraction in (0, 1]: v_d = p_va v_max [-]; for ``method="eco"`` up to 2 (above 1
-        v_d = v_max and only the time price of the drops' coast-to-brake speed grows, as the eco
-        family's searches return it).
+        v_d = v_max and only the time price grows -- the drops' coast-to-brake speed, the descents'
+        coasting points -- as the eco family's searches return it).
     target_time_s : float, optional
         Running time to meet by the cruise end s_cr [s]; None: no coasting.
     x : float

@@ -53,8 +53,8 @@ class SearchSettings:
         braking (``fastrail.kernels.coasting``), and it never brakes to hold a speed below the limit:
         where holding would need the brake (a descent steeper than the coasting equilibrium) or the
         train runs above the hold speed, it rolls freely, braking only at the limit, until it is back
-        at the hold speed on track that slows it; ahead of a steep descent it coasts along the curve
-        that reaches the descent's foot at the limit (``coast_descents``). It always brakes along the
+        at the hold speed on track that slows it; ahead of a steep descent it coasts from the point
+        Pontryagin's conditions give at its time price (``coast_descents``). It always brakes along the
         real braking curves and its minimum running times are the curve method's. ``optimise`` takes
         per subsection the cheapest of the eco family, the eco family without coasting ahead of
         descents (where the subsection has one), the paper's family on the braking curves and, for a

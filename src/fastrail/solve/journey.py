@@ -86,9 +86,10 @@ def section_plans(vehicle, section, settings):
         return plans
     planner = vehicle.planning_vehicle()
     if settings.coast_descents and has_descent_feet(section, planner):
-        # coasting ahead of a descent reaches its foot at the limit: at a tight time the optimum coasts less
-        # far, and not at all is then the better of the two (measured on a dip at 5 %: 9.8 % against 6.5 %
-        # above the DP); only where the subsection has a steep descent (elsewhere the two are one family)
+        # the coasting points ahead of a descent hold for a train that meets them holding or on full power
+        # at the family's time price; where the approach meets them otherwise (a limit rise, a stop just
+        # before) not coasting ahead may be the cheaper; only where the subsection has a steep descent
+        # (elsewhere the two are one family)
         plans.append("eco-drops")
     if not eco_is_curve(section, planner):
         # where the eco family's run is the curve method's paper family's (no drop, nothing steep) the

@@ -1463,19 +1463,22 @@ class Run:
         section = held_section(vehicle, section, float(q), self.train)
         if braking == "eco":
             section = EcoTargets(section, self.train)  # the eco family also coasts into every steep descent
-        self.foot = getattr(section, "foot", None)
+        # the targets that are a steep descent's foot (the eco family's; none for "eco-drops")
+        self.foot = getattr(section, "foot", None) or [False] * len(section.target_x_m)
         # "curve": braking curves from the real brake (twin_braking); "paper": parabolae at b
         self.curves = BrakingCurves(vehicle, section, q, self.train) if braking in ("curve", "eco", "eco-drops") else None
         # "eco": the regime family that coasts along a limit drop's coasting curve into it (twin_braking)
         # ("eco-drops": the same family without coasting ahead of descents)
         # above p_va = 1 (the eco family's searches reach 2) the hold speed stays the top speed and only the
-        # time price of the drops' coast-to-brake speed grows
+        # time price grows (the drops' coast-to-brake speed, the descents' coasting points)
         self.v_desired_m_s = min(float(p_va), 1.0) * self.train.speed_max_m_s  # v_d = p_va * v_max
         self.coast = (CoastingCurves(vehicle, section, self.train, self.curves, float(p_va) * self.train.speed_max_m_s,
                                      self.v_desired_m_s) if braking in ("eco", "eco-drops") else None)
         self.coasting_in = False
         # "eco": rolling freely (regime COAST) where holding the speed would need the brake
         self.floating = False
+        self.float_until_m = 0.0  # a coast ahead of a steep descent rolls on at least to its foot
+        self.meet_j = -1  # the coasting curve (or descent locus) the phase meets
         self.powertrain = self.train.powertrain
         self.line = LineAhead(section)
         self.length_m = float(section.length_m)
@@ -1577,7 +1580,7 @@ class Run:
         if self.floating:
             if self.s_m > self.s_cr_m:
                 self.floating = False
-            elif a_free <= 0.0 and self.v_m_s <= v_cap + EPS_V:
+            elif a_free <= 0.0 and self.v_m_s <= v_cap + EPS_V and self.s_m >= self.float_until_m:
                 self.floating = False
                 self.regime = CRUISE
         elif self.regime == CRUISE and (self.v_m_s > v_cap + EPS_V or (a_free > 0.0 and self.v_m_s >= v_cap - EPS_V)):
@@ -1651,19 +1654,14 @@ class Run:
         for j, _x, _v in self.line.targets():
             # (along the curve to where it ends: the drop, or the drop's braking curve)
             x, v_target = self.coast.end_x[j], self.coast.end_v[j]
-            if j != self.line.stop_index and (v_target < v - EPS_V or self.foot[j]) and x - s > EPS_X:
+            if j != self.line.stop_index and not self.foot[j] and v_target < v - EPS_V and x - s > EPS_X:
                 w = self.coast.w_at(j, x, s)
                 if w < best_w:
                     best_j, best_w = j, w
         if best_j < 0:
             return -1, 0.0, False
         x, v_t = self.coast.end_x[best_j], self.coast.end_v[best_j]
-        if self.foot[best_j]:
-            # a descent's curve lies below its target speed on the descent, above it before: the same
-            # share of the gap either side
-            on_curve = v * v - best_w >= -abs(best_w - v_t * v_t) * CURVE_ON_REL_TOL
-        else:
-            on_curve = v * v - v_t * v_t >= (best_w - v_t * v_t) * (1.0 - CURVE_ON_REL_TOL)
+        on_curve = v * v - v_t * v_t >= (best_w - v_t * v_t) * (1.0 - CURVE_ON_REL_TOL)
         if on_curve:
             return best_j, self.coast.chord_decel_m_s2(best_j, s, v, time_left_s, x, v_t), True
         return best_j, 0.0, False
@@ -1732,8 +1730,7 @@ class Run:
                 on_curve = a == -brake_decel
                 tau, event = t_target, (_TARGET_SPEED_REACHED if on_curve or v_target > 0.0 else _STOPPED)
         else:
-            if self.coasting_in and a < 0.0 and not self.foot[target_j]:
-                # (a descent's foot is reached by position: it starts a gradient piece)
+            if self.coasting_in and a < 0.0:
                 t_target = (v - self.coast.end_v[target_j]) / -a
                 if t_target <= tau:
                     tau, event = t_target, _TARGET_SPEED_REACHED
@@ -1757,10 +1754,15 @@ class Run:
                 # curve (after the braking curves: a tie brakes)
                 for _j, _x, _v in self.line.targets():
                     x, v_target = self.coast.end_x[_j], self.coast.end_v[_j]
+                    # a descent's locus of coasting points is met by powered running only, as a wall
+                    locus = self.foot[_j]
+                    if locus and (self.floating or self.regime not in (ACCEL, CRUISE)):
+                        continue
                     if _j != self.line.stop_index and x > s + EPS_X:
-                        t_coast = self.coast.crossing_s(_j, s, v, a, tau, x, v_target)
+                        t_coast = self.coast.crossing_s(_j, s, v, a, tau, x, v_target, wall=locus)
                         if t_coast < tau:
                             tau, event = t_coast, _COAST_IN
+                            self.meet_j = _j
             if a < 0.0 and v + a * tau < 0.0:
                 tau, event = -v / a, _STOPPED
             if self.converter and a > 0.0 and (self.regime != COAST or self.crawl):
@@ -1899,6 +1901,11 @@ class Run:
                 self.regime = BRAKE
                 self.coasting_in = False
                 self.floating = False
+            elif event == _COAST_IN and self.foot[self.meet_j]:
+                # a coasting point ahead of a steep descent: roll freely to its foot at least
+                self.regime = COAST
+                self.floating = True
+                self.float_until_m = self.line.target_x[self.meet_j]
             elif event == _COAST_IN:
                 self.regime = COAST
                 self.coasting_in = True

@@ -10,13 +10,16 @@ v^2 on a 1 m grid, d(v^2)/d(-s) = 2 (q F_b(v) + R(v) + G(s)) / (k1 m); linear in
 import math
 
 from ..errors import FastrailError
+# the shoot's resolution (step, trial coasts, halvings, the fastest trial) is the kernel's: tuning, not physics
+from ..kernels.coasting import (SHOOT_DX_M, SHOOT_EDGE_HALVINGS, SHOOT_HALVINGS, SHOOT_R_TOP, SHOOT_SCAN,
+                                SHOOT_TRIALS)
 from ..vehicles.components import GRAVITY_M_S2
 
 GRID_M = 1.0
 NO_CURVE_W = 1e300
 V_TOP_MARGIN = 1.05
 ON_CURVE_REL_TOL = 1e-4
-V_FLOOR_M_S = 1.0  # a descent's coasting curve ends below this speed
+V_FLOOR_M_S = 1.0  # the slowest a coast ahead of a descent may run (DescentLocus)
 FOOT_W_MARGIN = 1e-4  # a descent's foot is a target this share of v^2 below its limit
 
 
@@ -161,10 +164,8 @@ class BrakingCurves:
             i += 1
         return self.limit_v[i]
 
-    def _integrate(self, x_end, v_end, v_top, cap, section, w_floor=-1.0, stride=1):
-        """The curve backward from (x_end, v_end); with ``w_floor >= 0`` (coasting through a descent) a
-        deceleration that is not positive is followed (v^2 falls backward) down to ``w_floor``, and it ends
-        where a climb starts. With ``stride`` > 1 one RK4 step spans that many cells where no gradient
+    def _integrate(self, x_end, v_end, v_top, cap, section, stride=1):
+        """The curve backward from (x_end, v_end). With ``stride`` > 1 one RK4 step spans that many cells where no gradient
         piece starts inside them, the nodes between linear in v^2."""
         h = self.h
         w = v_end * v_end
@@ -187,14 +188,11 @@ class BrakingCurves:
             while p > p_cell:
                 lo = max(p_cell, gx[i_g]) if i_g > 0 else p_cell
                 g = gg[i_g]
-                if w_floor >= 0.0 and g > 0.0:
-                    w = -1.0  # coasting into a descent: the curve ends where a climb starts
-                    break
                 cos_g = 1.0 / math.sqrt(1.0 + g * g)
                 f_grad = mass_g * g * cos_g
                 span = p - lo
                 k1 = 2.0 * self.decel_m_s2(math.sqrt(w), f_grad, cos_g)
-                if k1 <= 0.0 and w_floor < 0.0 and (w <= 0.0 or self.decel_m_s2(0.0, f_grad, cos_g) <= 0.0):
+                if k1 <= 0.0 and (w <= 0.0 or self.decel_m_s2(0.0, f_grad, cos_g) <= 0.0):
                     weak = True  # no speed the brake holds here; below the curve's, the curve is followed
                     break
                 w2 = max(w + 0.5 * span * k1, 0.0)
@@ -216,8 +214,6 @@ class BrakingCurves:
                                         f"{v:.2f} m/s on the grade {gg[i_g]:+.4f} at {p:.0f} m")
                 out.append(NO_CURVE_W)
                 break
-            if w < w_floor:
-                break
             out.extend(w_prev + (w - w_prev) * (i / m) for i in range(1, m))
             out.append(w)
             if w > w_stop or p_cell < 0.0:
@@ -236,7 +232,7 @@ class BrakingCurves:
             return NO_CURVE_W
         return c[k] + (c[k + 1] - c[k]) * (kf - k)
 
-    def crossing_s(self, j, s, v, a, tau_max, xj, vj):
+    def crossing_s(self, j, s, v, a, tau_max, xj, vj, wall=False):
         """When the phase (s, v, a) meets curve j within tau_max (inf if not): the first sign change of
         the gap in v^2, linear between nodes."""
         c = self.curves[j]
@@ -246,7 +242,7 @@ class BrakingCurves:
         g_prev = w_here - v2
         if g_prev <= 0.0:
             # a coasting curve is met only from below (a train above one cannot coast along it)
-            if self.coasting and v2 - w_here > (w_here - vj * vj) * ON_CURVE_REL_TOL:
+            if self.coasting and not wall and v2 - w_here > (w_here - vj * vj) * ON_CURVE_REL_TOL:
                 return math.inf
             return 0.0 if v > vj else math.inf
         if a < 0.0 and v + a * tau_max < 0.0:
@@ -267,7 +263,7 @@ class BrakingCurves:
             g_prev = c[k] - (v2 + 2.0 * a * (x_prev - s))
             if g_prev <= 0.0:
                 # a coasting curve's first node is where coasting stops slowing the train, not a wall
-                return math.inf if self.coasting else _time_to(v, a, x_prev - s)
+                return math.inf if self.coasting and not wall else _time_to(v, a, x_prev - s)
             k -= 1
         while k >= 0:
             xn = xj - k * h
@@ -342,7 +338,8 @@ class CoastingCurves(BrakingCurves):
     brake speed (:func:`drop_brake_speed_m_s`) lies above the limit, from the first node of the drop's
     braking curve (``braking``) at or above that speed; ``end_x``, ``end_v``: where each curve ends. A
     curve ends where coasting cannot slow the train (a descent at least as steep as the coasting
-    equilibrium)."""
+    equilibrium). A steep descent's foot gets the locus of its coasting points instead
+    (:class:`DescentLocus`), ending at its point nearest the descent."""
 
     coasting = True
 
@@ -365,14 +362,219 @@ class CoastingCurves(BrakingCurves):
                         if w >= w_switch * w_switch:
                             x, v = x - k * self.h, math.sqrt(w)
                             break
+            if j < len(xs) - 1 and feet[j]:
+                # ahead of a steep descent: the locus of its coasting points at this price
+                x_lo = float(xs[j - 1]) if j > 0 else 0.0
+                locus = DescentLocus(self, v_price_m_s, v_hold_m_s, x_lo, float(xs[j + 1]))
+                nodes, x_end, v_end = locus.nodes(x, v)
+                self.end_x.append(x_end)
+                self.end_v.append(v_end)
+                self.curves.append(nodes)
+                continue
             self.end_x.append(x)
             self.end_v.append(v)
             cap = int(math.floor(max(float(xs[j]), 0.0) / self.h)) + 3
-            w_floor = V_FLOOR_M_S * V_FLOOR_M_S if feet[j] else -1.0
             # a curve that ends on the braking curve reaches up to the highest limit before it only (a
             # powered train meets it at or below), RK4 over 32 cells (kernels.coasting.MOVED_STRIDE)
             top, stride = v_top, 1
             if x != float(xs[j]):
                 stride = 32
                 top = max(lv for i, (lx, lv) in enumerate(zip(self.limit_x, self.limit_v)) if i == 0 or lx < x)
-            self.curves.append([] if j == len(xs) - 1 else self._integrate(x, v, top, cap, section, w_floor, stride))
+            self.curves.append([] if j == len(xs) - 1 else self._integrate(x, v, top, cap, section, stride))
+
+
+
+
+class DescentLocus:
+    """The eco family's coasting points ahead of a steep descent, from Pontryagin's conditions
+    (Khmelnitsky 2000; Howlett, Pudney, Vu 2009) at the time price lambda = psi(v_price), psi(v) = v^2 R'(v).
+
+    Along a coast the adjoint eta obeys d(eta)/dx = (eta psi(v) - lambda) / (k1 m v^3). A coast starts
+    where full power or a hold ends (eta = 1) and ends either where it reaches the limit on the descent
+    and the brake takes over (eta = 0: a brake that recovers nothing) or, leaving the foot below the
+    limit, where it is back at the hold speed (eta = 1). The coasts are ordered by their (virtual) speed
+    r at the foot; the start of each of SHOOT_TRIALS of them, from the slowest to the fastest that still
+    passes the limit on the descent, is a point of the locus, v^2 linear between them on the curve grid.
+    A train under power or holding its speed that meets the locus from below starts to coast.
+    Explicit midpoint steps of SHOOT_DX_M, in the kernel's order of operations."""
+
+    def __init__(self, curves, v_price_m_s, v_hold_m_s, x_lo, x_hi):
+        t = curves.train
+        self.curves, self.train = curves, t
+        self.lam = v_price_m_s * v_price_m_s * (t.davis_b_n_s_m + 2.0 * t.davis_c_n_s2_m2 * v_price_m_s)
+        self.v_hold, self.x_lo, self.x_hi = v_hold_m_s, x_lo, x_hi
+        self.mass_g = t.mass_kg * GRAVITY_M_S2
+
+    def accel(self, v, g):
+        """Coasting acceleration at speed v on the gradient g."""
+        cos_g = 1.0 / math.sqrt(1.0 + g * g)
+        return -self.curves.decel_m_s2(v, self.mass_g * g * cos_g, cos_g)
+
+    def rates(self, v):
+        """(alpha, beta) of d(eta)/dx = alpha eta - beta at speed v."""
+        t = self.train
+        inv = (1.0 / t.effective_mass_kg) / (v * v * v)
+        return v * v * (t.davis_b_n_s_m + 2.0 * t.davis_c_n_s2_m2 * v) * inv, self.lam * inv
+
+    def step_ahead(self, x):
+        """(gradient, step, end) of a forward step of SHOOT_DX_M from x, cut where a piece starts."""
+        gx = self.curves.grade_x
+        i = max(k for k in range(len(gx)) if k == 0 or gx[k] <= x)
+        x_new = x + SHOOT_DX_M
+        if i + 1 < len(gx) and gx[i + 1] < x_new:
+            return self.curves.grade[i], gx[i + 1] - x, gx[i + 1]
+        return self.curves.grade[i], SHOOT_DX_M, x_new
+
+    def step_behind(self, x):
+        """(gradient, step, end) of a backward step of SHOOT_DX_M from x, cut where the piece behind
+        starts or at x_lo."""
+        gx = self.curves.grade_x
+        i = max(k for k in range(len(gx)) if k == 0 or gx[k] < x)
+        lo = max(gx[i], self.x_lo) if i > 0 else self.x_lo
+        x_new = x - SHOOT_DX_M
+        if x_new < lo:
+            return self.curves.grade[i], x - lo, lo
+        return self.curves.grade[i], SHOOT_DX_M, x_new
+
+    def eta_after_foot(self, x, r, v_post):
+        """eta at the foot of a coast leaving it at r that is back at v_post (eta = 1) before x_hi; eta is
+        affine along it, eta(x) = A eta(foot) - B. None if it is not back in time."""
+        w, a_m, b_m = r * r, 1.0, 0.0
+        while x < self.x_hi:
+            g, h, x_new = self.step_ahead(x)
+            w_mid = w + self.accel(math.sqrt(w), g) * h
+            if w_mid <= V_FLOOR_M_S * V_FLOOR_M_S:
+                return None
+            v_mid = math.sqrt(w_mid)
+            w_new = w + 2.0 * self.accel(v_mid, g) * h
+            al, be = self.rates(v_mid)
+            if w_new <= v_post * v_post:
+                f = (w - v_post * v_post) / (w - w_new)
+                a_m += al * a_m * f * h
+                b_m += (al * b_m + be) * f * h
+                return (1.0 + b_m) / a_m
+            a_m += al * a_m * h
+            b_m += (al * b_m + be) * h
+            w, x = w_new, x_new
+        return None
+
+    def start_back(self, x, v, eta):
+        """(x, v) where the coast ending at (x, v) with adjoint eta starts (eta reaches 1, followed
+        backward); None where it would start faster than the train may run there, where coasting speeds
+        the train up, below the floor, or before x_lo."""
+        w = v * v
+        if eta >= 1.0:
+            return None
+        while x > self.x_lo:
+            g, h, x_new = self.step_behind(x)
+            a0 = self.accel(v, g)
+            w_mid = w - a0 * h
+            if w_mid <= V_FLOOR_M_S * V_FLOOR_M_S:
+                return None
+            v_mid = math.sqrt(w_mid)
+            w_new = w - 2.0 * self.accel(v_mid, g) * h
+            if w_new <= V_FLOOR_M_S * V_FLOOR_M_S:
+                return None
+            al, be = self.rates(v_mid)
+            eta_new = eta - (al * eta - be) * h
+            if eta_new >= 1.0 and a0 >= 0.0:
+                return None  # it would start where coasting speeds the train up: the family rolls there
+            f = (1.0 - eta) / (eta_new - eta) if eta_new >= 1.0 else 1.0
+            x_a, w_a = x - f * h, w + f * (w_new - w)
+            v_limit = self.curves._limit_at(x_a)
+            if w_a > v_limit * v_limit:
+                return None  # above the limit: no train's coast
+            if eta_new >= 1.0 or (a0 < 0.0 and w_a > self.v_hold * self.v_hold):
+                # (above the hold speed where coasting slows the train, it started faster still)
+                return None if w_a > self.v_hold * self.v_hold else (x_a, math.sqrt(w_a))
+            eta, w = eta_new, w_new
+            v, x = math.sqrt(w), x_new
+        return None
+
+    def limit_crossing(self, r, x_foot, v_t):
+        """Where the coast whose unconstrained speed at the foot would be r (above v_t) passes the limit,
+        followed backward; None where it is still above it off the descent."""
+        x, w, wt = x_foot, r * r, v_t * v_t
+        while x > self.x_lo:
+            g, h, x_new = self.step_behind(x)
+            a0 = self.accel(math.sqrt(w), g)
+            if a0 <= 0.0:
+                return None
+            w_mid = w - a0 * h
+            if w_mid <= wt:
+                return x - (w - wt) / (2.0 * a0)  # within the first half step
+            w_new = w - 2.0 * self.accel(math.sqrt(w_mid), g) * h
+            if w_new <= wt:
+                return x - h * (w - wt) / (w - w_new)
+            w, x = w_new, x_new
+        return None
+
+    def coast_start(self, r, x_foot, v_t, v_post):
+        """(x, v) where the coast with the (virtual) foot speed r starts, or None."""
+        if r <= v_t:
+            if r <= v_post:
+                return None
+            eta = self.eta_after_foot(x_foot, r, v_post)
+            return None if eta is None else self.start_back(x_foot, r, eta)
+        c = self.limit_crossing(r, x_foot, v_t)
+        return None if c is None else self.start_back(c, v_t, 0.0)
+
+    def band_edge(self, good, bad, x_foot, v_t, v_post):
+        """The last r from ``good`` toward ``bad`` whose coast has a start, by bisection."""
+        for _ in range(SHOOT_EDGE_HALVINGS):
+            mid = 0.5 * (good + bad)
+            if self.coast_start(mid, x_foot, v_t, v_post) is None:
+                bad = mid
+            else:
+                good = mid
+        return good
+
+    def nodes(self, x_foot, v_t):
+        """(v^2 at the nodes x_end - k h, x_end, v_end) of the locus; ([], x_foot, v_t) where fewer than
+        two coasts meet the conditions."""
+        if self.lam <= 0.0 or self.v_hold <= 0.0:
+            return [], x_foot, v_t
+        v_post = min(self.v_hold, self.curves._limit_at(x_foot))
+        r_lo = min(v_post, v_t) * (1.0 + 1e-9)
+        lo, hi = v_t, SHOOT_R_TOP * v_t
+        if self.limit_crossing(hi, x_foot, v_t) is not None:
+            lo = hi
+        else:
+            for _ in range(SHOOT_HALVINGS):
+                mid = 0.5 * (lo + hi)
+                if self.limit_crossing(mid, x_foot, v_t) is None:
+                    hi = mid
+                else:
+                    lo = mid
+        r_hi = lo
+        # the band of r whose coasts start where the train may be powered: scanned, its edges bisected
+        scan = [r_lo + (r_hi - r_lo) * n / (SHOOT_SCAN - 1) for n in range(SHOOT_SCAN)]
+        valid = [n for n, r in enumerate(scan) if self.coast_start(r, x_foot, v_t, v_post) is not None]
+        if not valid:
+            return [], x_foot, v_t
+        i0, i1 = valid[0], valid[-1]
+        r_a, r_b = scan[i0], scan[i1]
+        if i0 > 0:
+            r_a = self.band_edge(r_a, scan[i0 - 1], x_foot, v_t, v_post)
+        if i1 < SHOOT_SCAN - 1:
+            r_b = self.band_edge(r_b, scan[i1 + 1], x_foot, v_t, v_post)
+        points = []
+        for n in range(SHOOT_TRIALS):
+            start = self.coast_start(r_a + (r_b - r_a) * n / (SHOOT_TRIALS - 1), x_foot, v_t, v_post)
+            # the locus falls along s: each start before and above the slower coast's
+            if start is not None and (not points or (start[0] < points[-1][0] and start[1] * start[1] > points[-1][1])):
+                points.append((start[0], start[1] * start[1]))
+        if len(points) < 2:
+            return [], x_foot, v_t
+        x_end = points[0][0]
+        out, i = [], 0
+        cap = int(math.floor(max(x_foot, 0.0) / self.curves.h)) + 3
+        while len(out) < cap:
+            xn = x_end - len(out) * self.curves.h
+            if xn < points[-1][0]:
+                break
+            while i + 2 < len(points) and points[i + 1][0] > xn:
+                i += 1
+            (x0, w0), (x1, w1) = points[i], points[i + 1]
+            out.append(w0 + (w1 - w0) * (x0 - xn) / (x0 - x1))
+        return out, x_end, math.sqrt(points[0][1])
