@@ -68,7 +68,8 @@ import numpy as np
 from numba.extending import overload
 
 from ._jit import jit, jit_inline
-from .braking import BUILD_OK, KEY_Q, LAW_STEP, LAW_V_TOP, NO_CURVE_W, curve_parts, integrate_curve, section_parts
+from .braking import (BUILD_OK, KEY_Q, LAW_STEP, LAW_V_TOP, NO_CURVE_W, curve_parts, decel_m_s2, integrate_curve,
+                      section_parts)
 from .section_records import METHOD_ECO, is_curve_type, uses_coast, uses_curves
 
 # the slowest a coast ahead of a descent may run [m/s] (build_descent_locus)
@@ -96,17 +97,24 @@ SHOOT_EDGE_HALVINGS = 10
 
 
 @jit_inline
+def time_price_w(v, rl, rq):
+    """psi(v) = v^2 R'(v) [W]: the time price of a hold at ``v`` (Pontryagin: eta = 1 on the hold)."""
+    return v * v * (rl + 2.0 * rq * v)
+
+
+@jit_inline
 def _coast_accel(v, g, mass_g, rc, rl, rq, inv_meff):
-    """Acceleration [m/s^2] of a coasting train at ``v`` on the gradient ``g`` (resistance and gravity)."""
+    """Acceleration [m/s^2] of a coasting train at ``v`` on the gradient ``g``: the curves' law with no
+    brake (resistance and gravity only)."""
     cos_g = 1.0 / math.sqrt(1.0 + g * g)
-    return -(rc * cos_g + rl * v + rq * v * v + mass_g * g * cos_g) * inv_meff
+    return -decel_m_s2(v, 0.0, 0.0, 0.0, mass_g * g * cos_g, cos_g, rc, rl, rq, inv_meff)
 
 
 @jit_inline
 def _eta_rates(v, lam, rl, rq, inv_meff):
     """(alpha, beta) of the adjoint's d(eta)/dx = alpha eta - beta along a coast at ``v``."""
     inv = inv_meff / (v * v * v)
-    return v * v * (rl + 2.0 * rq * v) * inv, lam * inv
+    return time_price_w(v, rl, rq) * inv, lam * inv
 
 
 @jit_inline
@@ -274,7 +282,7 @@ def build_descent_locus(x_foot, v_t, v_price, v_hold, x_lo, x_hi, h, mass_g, rc,
     linear between the points of SHOOT_TRIALS coasts (module docstring). A train under power or holding
     its speed that meets it from below starts to coast there. Returns (n nodes, x_end, v_end): the
     locus' point nearest the descent; n = 0 where no coast of the family meets the conditions."""
-    lam = v_price * v_price * (rl + 2.0 * rq * v_price)  # psi(v_price) = v^2 R'(v): the time price [W]
+    lam = time_price_w(v_price, rl, rq)
     if lam <= 0.0 or v_hold <= 0.0:
         return 0, x_foot, v_t
     k = 0
@@ -407,7 +415,7 @@ def _coast_parts_compiled(sec):
 def drop_brake_speed(v_price, v_hold, rc, rl, rq):
     """The speed [m/s] at which a train that starts coasting at ``v_hold`` switches to the brake ahead
     of a limit drop, at the time price of the hold speed ``v_price`` (module docstring; 0: no brake)."""
-    price = v_price * v_price * (rl + 2.0 * rq * v_price)  # psi(v) = v^2 R'(v) [W]
+    price = time_price_w(v_price, rl, rq)
     if price <= 0.0 or v_hold <= 0.0:
         return 0.0
     return price * v_hold / (price + v_hold * (rc + rl * v_hold + rq * v_hold * v_hold))
